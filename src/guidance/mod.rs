@@ -1,0 +1,1 @@
+//! guidance (under construction).
