@@ -16,6 +16,7 @@ pub mod guidance;
 pub mod mission;
 pub mod mission_file;
 pub mod params;
+pub mod persist;
 pub mod planner;
 pub mod protocol;
 pub mod smoothing;
