@@ -19,6 +19,8 @@ pub mod params;
 pub mod persist;
 pub mod planner;
 pub mod protocol;
+pub mod sim;
 pub mod smoothing;
+pub mod telemetry;
 pub mod time;
 pub mod vehicle;

@@ -1,5 +1,7 @@
 //! The MAVLink protocol services as sans-IO state machines: a message and `now` in, messages
 //! out. Nothing here touches a socket or a clock.
+pub mod codec;
+pub mod command;
 pub mod convert;
 pub mod mission_protocol;
 pub mod param_protocol;

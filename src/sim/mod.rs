@@ -1,0 +1,1 @@
+//! The simulation world and its runtime.

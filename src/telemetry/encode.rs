@@ -1,0 +1,361 @@
+//! `VehicleState` → MAVLink messages. Every field is set explicitly (the generated `Default`
+//! is not zero for flag fields). All unit conversions go through `protocol::convert`.
+
+use super::scheduler::Stream;
+use crate::protocol::MavId;
+use crate::protocol::convert::{
+    a_to_ca, deg_to_e7, m_to_mm, mps_to_cmps_i16, mps_to_cmps_u16, rad_to_cdeg_heading,
+    rad_to_deg_heading_i16, v_to_mv,
+};
+use crate::time::SimTime;
+use crate::vehicle::{LandedState, MissionState as VehMissionState, VehicleState};
+use mavlink::dialects::common::*;
+
+/// Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, pre-arm check
+/// (what MAVSDK's `health_all_ok` and `is_armable` need), plus battery.
+pub const SENSORS_OK: u32 = 0x1000_002F | 0x0200_0000;
+
+/// Firmware version reported in AUTOPILOT_VERSION: 1.15.0, type official (0xFF).
+pub const FLIGHT_SW_VERSION: u32 = 0x010F_00FF;
+
+/// The encoder for one stream.
+pub fn encode(stream: Stream, v: &VehicleState, now: SimTime) -> MavMessage {
+    match stream {
+        Stream::Heartbeat => heartbeat(v),
+        Stream::SysStatus => sys_status(v),
+        Stream::ExtendedSysState => extended_sys_state(v),
+        Stream::GpsRawInt => gps_raw_int(v, now),
+        Stream::HomePosition => home_position(v, now),
+        Stream::GlobalPositionInt => global_position_int(v, now),
+        Stream::LocalPositionNed => local_position_ned(v, now),
+        Stream::Attitude => attitude(v, now),
+        Stream::AttitudeQuaternion => attitude_quaternion(v, now),
+        Stream::VfrHud => vfr_hud(v),
+        Stream::BatteryStatus => battery_status(v),
+        Stream::MissionCurrent => mission_current(v),
+    }
+}
+
+/// HEARTBEAT with PX4 base/custom mode (checklist §9).
+pub fn heartbeat(v: &VehicleState) -> MavMessage {
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED
+        | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED
+        | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+    if v.armed {
+        base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
+    }
+    MavMessage::HEARTBEAT(HEARTBEAT_DATA {
+        custom_mode: v.mode.px4_custom_mode(),
+        mavtype: MavType::MAV_TYPE_HELICOPTER,
+        autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
+        base_mode: base,
+        system_status: if v.armed {
+            MavState::MAV_STATE_ACTIVE
+        } else {
+            MavState::MAV_STATE_STANDBY
+        },
+        mavlink_version: 3,
+    })
+}
+
+fn sys_status(v: &VehicleState) -> MavMessage {
+    let sensors = MavSysStatusSensor::from_bits_truncate(SENSORS_OK);
+    MavMessage::SYS_STATUS(SYS_STATUS_DATA {
+        onboard_control_sensors_present: sensors,
+        onboard_control_sensors_enabled: sensors,
+        onboard_control_sensors_health: sensors,
+        load: 0,
+        voltage_battery: v_to_mv(v.battery_voltage_v),
+        current_battery: a_to_ca(v.battery_current_a),
+        drop_rate_comm: 0,
+        errors_comm: 0,
+        errors_count1: 0,
+        errors_count2: 0,
+        errors_count3: 0,
+        errors_count4: 0,
+        battery_remaining: battery_pct(v),
+        onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
+        onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
+    })
+}
+
+fn battery_pct(v: &VehicleState) -> i8 {
+    (v.battery_remaining_frac * 100.0).round().clamp(0.0, 100.0) as i8
+}
+
+fn extended_sys_state(v: &VehicleState) -> MavMessage {
+    MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
+        vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
+        landed_state: match v.landed {
+            LandedState::OnGround => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
+            LandedState::TakingOff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,
+            LandedState::InAir => MavLandedState::MAV_LANDED_STATE_IN_AIR,
+            LandedState::Landing => MavLandedState::MAV_LANDED_STATE_LANDING,
+        },
+    })
+}
+
+fn geo_now(v: &VehicleState) -> crate::geo::GeoPoint {
+    crate::geo::LocalFrame::new(v.home).to_geo(v.pos_ned_m)
+}
+
+fn ground_speed_mps(v: &VehicleState) -> f64 {
+    v.vel_ned_mps.x.hypot(v.vel_ned_mps.y)
+}
+
+fn gps_raw_int(v: &VehicleState, now: SimTime) -> MavMessage {
+    let p = geo_now(v);
+    let cog = v.vel_ned_mps.y.atan2(v.vel_ned_mps.x);
+    MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
+        time_usec: now.as_micros(),
+        lat: deg_to_e7(p.lat_deg),
+        lon: deg_to_e7(p.lon_deg),
+        alt: m_to_mm(p.alt_amsl_m),
+        eph: 80,
+        epv: 120,
+        vel: mps_to_cmps_u16(ground_speed_mps(v)),
+        cog: if ground_speed_mps(v) > 0.2 { rad_to_cdeg_heading(cog) } else { u16::MAX },
+        fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
+        satellites_visible: 12,
+        alt_ellipsoid: m_to_mm(p.alt_amsl_m),
+        h_acc: 500,
+        v_acc: 800,
+        vel_acc: 200,
+        hdg_acc: 0,
+        yaw: 0,
+    })
+}
+
+fn home_position(v: &VehicleState, now: SimTime) -> MavMessage {
+    MavMessage::HOME_POSITION(HOME_POSITION_DATA {
+        latitude: deg_to_e7(v.home.lat_deg),
+        longitude: deg_to_e7(v.home.lon_deg),
+        altitude: m_to_mm(v.home.alt_amsl_m),
+        x: 0.0,
+        y: 0.0,
+        z: 0.0,
+        q: [1.0, 0.0, 0.0, 0.0],
+        approach_x: 0.0,
+        approach_y: 0.0,
+        approach_z: 0.0,
+        time_usec: now.as_micros(),
+    })
+}
+
+fn global_position_int(v: &VehicleState, now: SimTime) -> MavMessage {
+    let p = geo_now(v);
+    MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        lat: deg_to_e7(p.lat_deg),
+        lon: deg_to_e7(p.lon_deg),
+        alt: m_to_mm(p.alt_amsl_m),
+        relative_alt: m_to_mm(v.alt_rel_m()),
+        vx: mps_to_cmps_i16(v.vel_ned_mps.x),
+        vy: mps_to_cmps_i16(v.vel_ned_mps.y),
+        vz: mps_to_cmps_i16(v.vel_ned_mps.z),
+        hdg: rad_to_cdeg_heading(v.yaw_rad()),
+    })
+}
+
+fn local_position_ned(v: &VehicleState, now: SimTime) -> MavMessage {
+    MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        x: v.pos_ned_m.x as f32,
+        y: v.pos_ned_m.y as f32,
+        z: v.pos_ned_m.z as f32,
+        vx: v.vel_ned_mps.x as f32,
+        vy: v.vel_ned_mps.y as f32,
+        vz: v.vel_ned_mps.z as f32,
+    })
+}
+
+fn attitude(v: &VehicleState, now: SimTime) -> MavMessage {
+    let (roll, pitch, yaw) = v.att_frd_to_ned.euler_angles();
+    MavMessage::ATTITUDE(ATTITUDE_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        roll: roll as f32,
+        pitch: pitch as f32,
+        yaw: yaw as f32,
+        rollspeed: v.rate_frd_radps.x as f32,
+        pitchspeed: v.rate_frd_radps.y as f32,
+        yawspeed: v.rate_frd_radps.z as f32,
+    })
+}
+
+fn attitude_quaternion(v: &VehicleState, now: SimTime) -> MavMessage {
+    let q = v.att_frd_to_ned.quaternion();
+    MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        q1: q.w as f32,
+        q2: q.i as f32,
+        q3: q.j as f32,
+        q4: q.k as f32,
+        rollspeed: v.rate_frd_radps.x as f32,
+        pitchspeed: v.rate_frd_radps.y as f32,
+        yawspeed: v.rate_frd_radps.z as f32,
+        repr_offset_q: [0.0; 4],
+    })
+}
+
+fn vfr_hud(v: &VehicleState) -> MavMessage {
+    let p = geo_now(v);
+    MavMessage::VFR_HUD(VFR_HUD_DATA {
+        airspeed: ground_speed_mps(v) as f32,
+        groundspeed: ground_speed_mps(v) as f32,
+        alt: p.alt_amsl_m as f32,
+        climb: (-v.vel_ned_mps.z) as f32,
+        heading: rad_to_deg_heading_i16(v.yaw_rad()),
+        throttle: (v.throttle_frac * 100.0).round().clamp(0.0, 100.0) as u16,
+    })
+}
+
+fn battery_status(v: &VehicleState) -> MavMessage {
+    let mut voltages = [u16::MAX; 10];
+    voltages[0] = v_to_mv(v.battery_voltage_v);
+    MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
+        current_consumed: v.battery_consumed_mah.round() as i32,
+        energy_consumed: -1,
+        temperature: i16::MAX,
+        voltages,
+        current_battery: a_to_ca(v.battery_current_a),
+        id: 0,
+        battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
+        mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
+        battery_remaining: battery_pct(v),
+        time_remaining: 0,
+        charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        voltages_ext: [0; 4],
+        mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
+        fault_bitmask: MavBatteryFault::empty(),
+    })
+}
+
+/// MISSION_CURRENT with `mission_state` (MAVSDK's `is_mission_finished` reads it).
+pub fn mission_current(v: &VehicleState) -> MavMessage {
+    MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
+        seq: v.mission_seq,
+        total: if v.mission_total == 0 { u16::MAX } else { v.mission_total },
+        mission_state: match v.mission_state {
+            VehMissionState::NoMission => MissionState::MISSION_STATE_NO_MISSION,
+            VehMissionState::NotStarted => MissionState::MISSION_STATE_NOT_STARTED,
+            VehMissionState::Active => MissionState::MISSION_STATE_ACTIVE,
+            VehMissionState::Paused => MissionState::MISSION_STATE_PAUSED,
+            VehMissionState::Complete => MissionState::MISSION_STATE_COMPLETE,
+        },
+        mission_mode: u8::from(v.mode == crate::vehicle::FlightMode::Mission),
+        mission_id: 0,
+        fence_id: 0,
+        rally_points_id: 0,
+    })
+}
+
+/// MISSION_ITEM_REACHED for `seq`.
+pub fn mission_item_reached(seq: u16) -> MavMessage {
+    MavMessage::MISSION_ITEM_REACHED(MISSION_ITEM_REACHED_DATA { seq })
+}
+
+/// AUTOPILOT_VERSION with the capabilities MAVSDK and QGroundControl need (§6, trap 1).
+pub fn autopilot_version(own: MavId) -> MavMessage {
+    let caps = MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MAVLINK2
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_INT
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
+        | MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT;
+    let mut custom = [0u8; 8];
+    custom[..7].copy_from_slice(b"hexplt0");
+    MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
+        capabilities: caps,
+        uid: 0x4845_5850_0000_0000 | u64::from(own.system_id),
+        flight_sw_version: FLIGHT_SW_VERSION,
+        middleware_sw_version: 0,
+        os_sw_version: 0,
+        board_version: 0,
+        vendor_id: 0,
+        product_id: 0,
+        flight_custom_version: custom,
+        middleware_custom_version: [0; 8],
+        os_custom_version: [0; 8],
+        uid2: [0; 18],
+    })
+}
+
+/// PROTOCOL_VERSION: MAVLink 2 (QGroundControl 4.x needs max_version ≥ 200 for fences, so we
+/// keep answering it although common.xml deprecated the message in 2025-11).
+#[expect(deprecated, reason = "QGroundControl 4.x still requests PROTOCOL_VERSION")]
+pub fn protocol_version() -> MavMessage {
+    MavMessage::PROTOCOL_VERSION(PROTOCOL_VERSION_DATA {
+        version: 200,
+        min_version: 100,
+        max_version: 200,
+        spec_version_hash: [0; 8],
+        library_version_hash: [0; 8],
+    })
+}
+
+/// A STATUSTEXT (text cut to 50 bytes at a character boundary).
+pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
+    let mut end = text.len().min(50);
+    while !text.is_char_boundary(end) {
+        end -= 1;
+    }
+    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
+        severity,
+        text: text[..end].into(),
+        id: 0,
+        chunk_seq: 0,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geo::GeoPoint;
+    use crate::vehicle::FlightMode;
+
+    fn state() -> VehicleState {
+        VehicleState::on_ground_at(GeoPoint { lat_deg: 58.39, lon_deg: 15.57, alt_amsl_m: 90.0 })
+    }
+
+    #[test]
+    fn heartbeat_is_px4_helicopter_and_tracks_arming() {
+        let mut v = state();
+        v.mode = FlightMode::Mission;
+        let MavMessage::HEARTBEAT(h) = heartbeat(&v) else { panic!("not a heartbeat") };
+        assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_PX4);
+        assert_eq!(h.mavtype, MavType::MAV_TYPE_HELICOPTER);
+        assert_eq!(h.custom_mode, 67_371_008);
+        assert!(!h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+        assert_eq!(h.system_status, MavState::MAV_STATE_STANDBY);
+        v.armed = true;
+        let MavMessage::HEARTBEAT(h) = heartbeat(&v) else { panic!("not a heartbeat") };
+        assert!(h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+        assert_eq!(h.system_status, MavState::MAV_STATE_ACTIVE);
+    }
+
+    #[test]
+    fn global_position_follows_the_state() {
+        let mut v = state();
+        v.pos_ned_m = nalgebra::Vector3::new(111.0, 0.0, -50.0);
+        v.vel_ned_mps = nalgebra::Vector3::new(1.0, -2.0, 0.5);
+        let MavMessage::GLOBAL_POSITION_INT(g) = encode(Stream::GlobalPositionInt, &v, SimTime(0))
+        else {
+            panic!("wrong message")
+        };
+        assert_eq!(g.relative_alt, 50_000);
+        assert_eq!(g.alt, 140_000);
+        assert!((g.lat - 583_910_000).abs() < 100, "{}", g.lat);
+        assert_eq!((g.vx, g.vy, g.vz), (100, -200, 50));
+    }
+
+    #[test]
+    fn statustext_is_cut_at_fifty_bytes() {
+        let MavMessage::STATUSTEXT(s) = statustext(MavSeverity::MAV_SEVERITY_INFO, &"é".repeat(40))
+        else {
+            panic!("wrong message")
+        };
+        assert_eq!(s.text.to_str().map(str::len).unwrap_or(0), 50);
+    }
+}
