@@ -13,6 +13,7 @@ pub mod control;
 pub mod dynamics;
 pub mod geo;
 pub mod guidance;
+pub mod link;
 pub mod mission;
 pub mod mission_file;
 pub mod params;

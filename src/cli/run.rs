@@ -1,0 +1,156 @@
+//! `hexpilot run`: one vehicle on two UDP links, paced by `--speedup`.
+
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use hexpilot::geo::GeoPoint;
+use hexpilot::link::tlog::TlogWriter;
+use hexpilot::link::udp::UdpLink;
+use hexpilot::protocol::MavId;
+use hexpilot::sim::clock::Pacing;
+use hexpilot::sim::runner::Runner;
+use hexpilot::sim::world::{SimWorld, WorldConfig};
+use hexpilot::telemetry::scheduler::LinkProfile;
+use std::io::BufWriter;
+use std::net::{IpAddr, SocketAddr};
+use std::path::PathBuf;
+
+/// Default home: Linköping, Sweden (58.3925° N, 15.5708° E, 90 m AMSL).
+pub const DEFAULT_HOME: &str = "58.3925,15.5708,90";
+
+/// Options of `hexpilot run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// Vehicle instance N: system id 1+N; GCS link binds 18570+N, API link binds 14580+N and
+    /// sends to 14540+N.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..254))]
+    pub instance: u16,
+    /// Address both links bind to.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: IpAddr,
+    /// Where the GCS link sends before anyone speaks (QGroundControl listens on 14550).
+    #[arg(long, value_name = "HOST:PORT", default_value = "127.0.0.1:14550")]
+    pub gcs_remote: SocketAddr,
+    /// Where the API link sends before anyone speaks [default: 127.0.0.1:14540+N].
+    #[arg(long, value_name = "HOST:PORT")]
+    pub api_remote: Option<SocketAddr>,
+    /// Home position as LAT,LON,ALT_AMSL (degrees, degrees, metres).
+    #[arg(long, value_name = "LAT,LON,ALT", default_value = DEFAULT_HOME, allow_hyphen_values = true)]
+    pub home: String,
+    /// Parameter file (QGroundControl .params format) with values over the built-in defaults.
+    #[arg(long, value_name = "FILE", default_value = "params/default.params")]
+    pub params: PathBuf,
+    /// Where changed parameters and stored missions persist [default: state/N].
+    #[arg(long, value_name = "DIR")]
+    pub state_dir: Option<PathBuf>,
+    /// Simulated time runs this many times faster than wall time.
+    #[arg(long, default_value_t = 1.0)]
+    pub speedup: f64,
+    /// Record every MAVLink packet in and out to this .tlog file.
+    #[arg(long, value_name = "FILE")]
+    pub tlog: Option<PathBuf>,
+}
+
+/// Parses `LAT,LON,ALT_AMSL`.
+pub fn parse_home(s: &str) -> Result<GeoPoint> {
+    let parts: Vec<f64> =
+        s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().map_err(|_| {
+            anyhow!("--home {s:?} is not LAT,LON,ALT_AMSL in numbers, e.g. --home {DEFAULT_HOME}")
+        })?;
+    let [lat_deg, lon_deg, alt_amsl_m] = parts[..] else {
+        bail!("--home {s:?} needs three numbers LAT,LON,ALT_AMSL, e.g. --home {DEFAULT_HOME}");
+    };
+    let home = GeoPoint { lat_deg, lon_deg, alt_amsl_m };
+    if !home.is_valid() {
+        bail!("--home {s:?} is out of range (latitude ±90, longitude ±180)");
+    }
+    Ok(home)
+}
+
+async fn bind_link(
+    name: &'static str,
+    bind: SocketAddr,
+    remote: SocketAddr,
+    flag: &str,
+) -> Result<UdpLink> {
+    UdpLink::bind(name, bind, remote).await.map_err(|e| {
+        if e.kind() == std::io::ErrorKind::AddrInUse {
+            anyhow!("UDP port {} ({name} link) is already in use (another vehicle?); pick another {flag}", bind.port())
+        } else {
+            anyhow!("cannot bind UDP {bind} ({name} link): {e}; check {flag} and --bind")
+        }
+    })
+}
+
+/// Runs the vehicle until SIGINT or SIGTERM.
+pub fn run(args: RunArgs) -> Result<()> {
+    if !(args.speedup.is_finite() && args.speedup > 0.0) {
+        bail!("--speedup {} must be a positive number", args.speedup);
+    }
+    let home = parse_home(&args.home)?;
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .context("starting the runtime")?;
+    rt.block_on(run_async(args, home))
+}
+
+async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
+    let n = args.instance;
+    let gcs_bind = SocketAddr::new(args.bind, 18570 + n);
+    let api_bind = SocketAddr::new(args.bind, 14580 + n);
+    let api_remote =
+        args.api_remote.unwrap_or_else(|| SocketAddr::from(([127, 0, 0, 1], 14540 + n)));
+    let gcs = bind_link("GCS", gcs_bind, args.gcs_remote, "--instance (or --bind)").await?;
+    let api = bind_link("API", api_bind, api_remote, "--instance (or --bind)").await?;
+    let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
+    let world = SimWorld::new(WorldConfig {
+        own,
+        home,
+        links: vec![LinkProfile::Normal, LinkProfile::Onboard],
+    });
+    let tlog = match &args.tlog {
+        Some(p) => {
+            let f = std::fs::File::create(p)
+                .with_context(|| format!("creating --tlog {}", p.display()))?;
+            Some(TlogWriter::new(BufWriter::new(f), unix_now_us()))
+        }
+        None => None,
+    };
+    tracing::info!(
+        "hexpilot vehicle {} up: GCS {gcs_bind} -> {}, API {api_bind} -> {api_remote}, speedup {}",
+        own.system_id,
+        args.gcs_remote,
+        args.speedup
+    );
+    let runner =
+        Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog);
+    let stats = runner.run(shutdown_signal()).await;
+    tracing::info!(?stats, "hexpilot stopped");
+    Ok(())
+}
+
+#[expect(
+    clippy::disallowed_methods,
+    reason = "the tlog epoch is the one wall-clock date we record"
+)]
+fn unix_now_us() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_micros() as u64)
+        .unwrap_or(0)
+}
+
+async fn shutdown_signal() {
+    use tokio::signal::unix::{SignalKind, signal};
+    let (Ok(mut term), Ok(mut int)) =
+        (signal(SignalKind::terminate()), signal(SignalKind::interrupt()))
+    else {
+        // Without signal handlers the process still ends on the default SIGINT/SIGTERM action.
+        std::future::pending::<()>().await;
+        return;
+    };
+    tokio::select! {
+        _ = term.recv() => {}
+        _ = int.recv() => {}
+    }
+}

@@ -1,0 +1,227 @@
+//! COMMAND_LONG / COMMAND_INT handling: every command gets exactly one COMMAND_ACK from
+//! component 1, addressed to the sender, at once (MAVSDK's byte-identical retries are answered
+//! the same way, so handlers are idempotent). NaN parameters mean "keep current".
+
+use super::outbound::{Dest, LinkId, Outbound, Payload};
+use super::world::SimWorld;
+use crate::protocol::MavId;
+use crate::protocol::command::{CommandRequest, ack};
+use crate::telemetry::encode;
+use crate::telemetry::scheduler::Stream;
+use crate::time::SimTime;
+use crate::vehicle::FlightMode;
+use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult, MavSeverity};
+
+/// MAV_CMD numbers handled here.
+mod id {
+    pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
+    pub const NAV_LAND: u16 = 21;
+    pub const NAV_TAKEOFF: u16 = 22;
+    pub const DO_SET_MODE: u16 = 176;
+    pub const DO_CHANGE_SPEED: u16 = 178;
+    pub const DO_REPOSITION: u16 = 192;
+    pub const DO_SET_MISSION_CURRENT: u16 = 224;
+    pub const PREFLIGHT_REBOOT_SHUTDOWN: u16 = 246;
+    pub const MISSION_START: u16 = 300;
+    pub const COMPONENT_ARM_DISARM: u16 = 400;
+    pub const GET_HOME_POSITION: u16 = 410;
+    pub const GET_MESSAGE_INTERVAL: u16 = 510;
+    pub const SET_MESSAGE_INTERVAL: u16 = 511;
+    pub const REQUEST_MESSAGE: u16 = 512;
+    pub const REQUEST_PROTOCOL_VERSION: u16 = 519;
+    pub const REQUEST_AUTOPILOT_CAPABILITIES: u16 = 520;
+}
+
+/// MAVLink id of AUTOPILOT_VERSION.
+const MSG_AUTOPILOT_VERSION: u32 = 148;
+/// MAVLink id of PROTOCOL_VERSION.
+const MSG_PROTOCOL_VERSION: u32 = 300;
+
+/// "Force" magic number in COMPONENT_ARM_DISARM param2.
+const ARM_FORCE_MAGIC: f32 = 21196.0;
+
+/// A handler's verdict: the result and any messages to send after the ACK.
+pub(super) struct Verdict {
+    pub(super) result: MavResult,
+    pub(super) after_ack: Vec<MavMessage>,
+}
+
+impl Verdict {
+    pub(super) fn accepted() -> Self {
+        Self { result: MavResult::MAV_RESULT_ACCEPTED, after_ack: Vec::new() }
+    }
+    pub(super) fn with(result: MavResult) -> Self {
+        Self { result, after_ack: Vec::new() }
+    }
+    fn then(mut self, m: MavMessage) -> Self {
+        self.after_ack.push(m);
+        self
+    }
+}
+
+impl SimWorld {
+    /// Handles one command addressed to anyone; ignores those for other systems/components.
+    pub(super) fn handle_command(
+        &mut self,
+        link: LinkId,
+        from: MavId,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) {
+        if !self.own.is_addressed_by(req.target_system, req.target_component) {
+            return;
+        }
+        let verdict = self.dispatch_command(link, req, now, out);
+        let dest = Dest::Peer(link, from);
+        match ack(req, verdict.result, from) {
+            Some(m) => out.push(Outbound::msg(dest, m)),
+            None => out.push(Outbound {
+                dest,
+                payload: Payload::RawCommandAck {
+                    command: req.command,
+                    result: verdict.result as u8,
+                    to: from,
+                },
+            }),
+        }
+        for m in verdict.after_ack {
+            out.push(Outbound::msg(dest, m));
+        }
+    }
+
+    fn dispatch_command(
+        &mut self,
+        link: LinkId,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        match req.command {
+            id::REQUEST_MESSAGE => self.request_message(req.param(1), now),
+            id::REQUEST_AUTOPILOT_CAPABILITIES => self.request_message(Some(148.0), now),
+            id::REQUEST_PROTOCOL_VERSION => self.request_message(Some(300.0), now),
+            id::GET_HOME_POSITION => self.request_message(Some(242.0), now),
+            id::SET_MESSAGE_INTERVAL => self.set_message_interval(link, req, now),
+            id::GET_MESSAGE_INTERVAL => self.get_message_interval(link, req),
+            id::COMPONENT_ARM_DISARM => self.arm_disarm(req, now, out),
+            id::DO_SET_MODE => self.do_set_mode(req, now, out),
+            id::MISSION_START => self.switch_mode(FlightMode::Mission, now, out),
+            id::NAV_RETURN_TO_LAUNCH => self.switch_mode(FlightMode::Return, now, out),
+            id::NAV_LAND => self.switch_mode(FlightMode::Land, now, out),
+            id::NAV_TAKEOFF => self.takeoff(req, now, out),
+            id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
+            id::DO_REPOSITION => self.reposition(req, now, out),
+            id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
+            id::PREFLIGHT_REBOOT_SHUTDOWN => {
+                self.say(
+                    MavSeverity::MAV_SEVERITY_WARNING,
+                    "Reboot/shutdown: restart the hexpilot process instead",
+                    out,
+                );
+                Verdict::with(MavResult::MAV_RESULT_DENIED)
+            }
+            _ => Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED),
+        }
+    }
+
+    fn request_message(&self, id: Option<f32>, now: SimTime) -> Verdict {
+        let Some(id) = id.filter(|v| *v >= 0.0 && v.fract() == 0.0) else {
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        };
+        let id = id as u32;
+        let msg = match id {
+            MSG_AUTOPILOT_VERSION => encode::autopilot_version(self.own),
+            MSG_PROTOCOL_VERSION => encode::protocol_version(),
+            _ => match Stream::from_message_id(id) {
+                Some(s) => encode::encode(s, &self.state, now),
+                None => return Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED),
+            },
+        };
+        Verdict::accepted().then(msg)
+    }
+
+    fn set_message_interval(
+        &mut self,
+        link: LinkId,
+        req: &CommandRequest,
+        now: SimTime,
+    ) -> Verdict {
+        let (Some(id), Some(us)) = (req.param(1), req.param(2)) else {
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        };
+        let Some(sched) = self.links.get_mut(usize::from(link.0)) else {
+            return Verdict::with(MavResult::MAV_RESULT_FAILED);
+        };
+        if id >= 0.0 && sched.set_interval_us(id as u32, us, now) {
+            Verdict::accepted()
+        } else {
+            Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED)
+        }
+    }
+
+    fn get_message_interval(&self, link: LinkId, req: &CommandRequest) -> Verdict {
+        let Some(id) = req.param(1).filter(|v| *v >= 0.0 && *v < 65536.0) else {
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        };
+        let interval_us =
+            self.links.get(usize::from(link.0)).map_or(0, |s| s.interval_us(id as u32));
+        Verdict::accepted().then(MavMessage::MESSAGE_INTERVAL(MESSAGE_INTERVAL_DATA {
+            interval_us,
+            message_id: id as u16,
+        }))
+    }
+
+    fn do_set_mode(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        // param1 carries base-mode flags (incl. the armed bit): never an arm request (trap 6).
+        let main = req.param(2).unwrap_or(0.0);
+        let sub = req.param(3).unwrap_or(0.0);
+        match FlightMode::from_px4(main as u8, sub as u8) {
+            Some(m) if main.fract() == 0.0 && sub.fract() == 0.0 => self.switch_mode(m, now, out),
+            _ => {
+                let text = format!(
+                    "Mode {main}/{sub} not supported; use Hold, Mission, Return, Land, Takeoff"
+                );
+                self.say(MavSeverity::MAV_SEVERITY_WARNING, &text, out);
+                Verdict::with(MavResult::MAV_RESULT_DENIED)
+            }
+        }
+    }
+
+    /// SET_MODE (#11), QGroundControl's way: no ACK; the next heartbeat shows the result.
+    pub(super) fn handle_set_mode(
+        &mut self,
+        custom_mode: u32,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) {
+        match FlightMode::from_px4_custom_mode(custom_mode) {
+            Some(m) => {
+                self.switch_mode(m, now, out);
+            }
+            None => {
+                let text = format!("SET_MODE custom_mode {custom_mode:#x} not supported");
+                self.say(MavSeverity::MAV_SEVERITY_WARNING, &text, out);
+            }
+        }
+    }
+
+    fn arm_disarm(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        let force = req.param(2) == Some(ARM_FORCE_MAGIC);
+        match req.param(1) {
+            Some(1.0) => self.arm(force, now, out),
+            Some(0.0) => self.disarm(force, now, out),
+            _ => Verdict::with(MavResult::MAV_RESULT_DENIED),
+        }
+    }
+}

@@ -1,0 +1,220 @@
+//! The command ACK matrix, driven through `SimWorld` as a sans-IO state machine: one ACK per
+//! command, from component 1, addressed to the sender; NaN parameters mean "keep current";
+//! target component 0 or 1 is this vehicle; unknown commands get UNSUPPORTED at once.
+
+use hexpilot::geo::GeoPoint;
+use hexpilot::protocol::MavId;
+use hexpilot::protocol::codec::Decoded;
+use hexpilot::sim::outbound::{Dest, LinkId, Outbound, Payload};
+use hexpilot::sim::world::{SimWorld, WorldConfig};
+use hexpilot::telemetry::encode::heartbeat;
+use hexpilot::telemetry::scheduler::LinkProfile;
+use hexpilot::time::SimTime;
+use hexpilot::vehicle::FlightMode;
+use mavlink::dialects::common::*;
+
+const GCS: MavId = MavId { system_id: 245, component_id: 190 };
+const LINK: LinkId = LinkId(0);
+
+fn world() -> SimWorld {
+    SimWorld::new(WorldConfig {
+        own: MavId { system_id: 1, component_id: 1 },
+        home: GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 },
+        links: vec![LinkProfile::Normal, LinkProfile::Onboard],
+    })
+}
+
+fn long(command: MavCmd, target_component: u8, p: [f32; 7]) -> Decoded {
+    Decoded::Message {
+        from: GCS,
+        msg: Box::new(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command,
+            target_system: 1,
+            target_component,
+            confirmation: 0,
+        })),
+    }
+}
+
+fn send(w: &mut SimWorld, d: Decoded) -> Vec<Outbound> {
+    let mut out = Vec::new();
+    w.handle(LINK, d, SimTime(1_000_000), &mut out);
+    out
+}
+
+/// The single COMMAND_ACK in `out`, checking it goes back to the sender.
+fn the_ack(out: &[Outbound]) -> COMMAND_ACK_DATA {
+    let acks: Vec<_> = out
+        .iter()
+        .filter_map(|o| match (&o.dest, &o.payload) {
+            (Dest::Peer(LINK, to), Payload::Msg(MavMessage::COMMAND_ACK(a))) => {
+                assert_eq!(*to, GCS, "ACK must go to the sender");
+                Some(a.clone())
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(acks.len(), 1, "exactly one ACK expected, got {out:?}");
+    assert_eq!((acks[0].target_system, acks[0].target_component), (245, 190));
+    acks[0].clone()
+}
+
+const NAN7: [f32; 7] = [f32::NAN; 7];
+
+fn with(p1: f32, rest: [f32; 6]) -> [f32; 7] {
+    [p1, rest[0], rest[1], rest[2], rest[3], rest[4], rest[5]]
+}
+
+#[test]
+fn request_message_answers_autopilot_version_with_mission_int() {
+    let mut w = world();
+    for tc in [0, 1] {
+        let out =
+            send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, tc, with(148.0, [f32::NAN; 6])));
+        assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+        let caps = out.iter().find_map(|o| match &o.payload {
+            Payload::Msg(MavMessage::AUTOPILOT_VERSION(v)) => Some(v.capabilities),
+            _ => None,
+        });
+        let caps = caps.expect("AUTOPILOT_VERSION after the ACK");
+        assert!(caps.contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_INT));
+        assert!(caps.contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_MISSION_FENCE));
+        assert!(!caps.contains(MavProtocolCapability::MAV_PROTOCOL_CAPABILITY_FTP));
+    }
+}
+
+#[test]
+fn other_components_are_ignored_and_unknown_requests_unsupported() {
+    let mut w = world();
+    assert!(
+        send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 50, with(148.0, [0.0; 6]))).is_empty()
+    );
+    let out = send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 1, with(435.0, [0.0; 6])));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
+    let out = send(&mut w, long(MavCmd::MAV_CMD_DO_SET_ROI, 1, NAN7));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
+}
+
+#[test]
+fn legacy_request_commands_answer_their_messages() {
+    let mut w = world();
+    for (cmd, want) in [
+        (MavCmd::MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, 148u32),
+        (MavCmd::MAV_CMD_GET_HOME_POSITION, 242),
+    ] {
+        let out = send(&mut w, long(cmd, 1, with(1.0, [0.0; 6])));
+        assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+        assert!(out.iter().any(
+            |o| matches!(&o.payload, Payload::Msg(m) if mavlink::Message::message_id(m) == want)
+        ));
+    }
+}
+
+#[test]
+fn nan_parameters_are_refused_where_a_value_is_needed() {
+    let mut w = world();
+    let out =
+        send(&mut w, long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 1, with(33.0, [f32::NAN; 6])));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_DENIED);
+    let out = send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, NAN7));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_DENIED);
+    assert!(!w.state().armed);
+}
+
+#[test]
+fn message_interval_set_and_get() {
+    let mut w = world();
+    let out = send(
+        &mut w,
+        long(
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            1,
+            with(245.0, [200_000.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ),
+    );
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    let out = send(&mut w, long(MavCmd::MAV_CMD_GET_MESSAGE_INTERVAL, 1, with(245.0, [0.0; 6])));
+    let iv = out.iter().find_map(|o| match &o.payload {
+        Payload::Msg(MavMessage::MESSAGE_INTERVAL(m)) => Some(m.interval_us),
+        _ => None,
+    });
+    assert_eq!(iv, Some(200_000));
+    let out = send(
+        &mut w,
+        long(
+            MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL,
+            1,
+            with(9999.0, [1000.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
+        ),
+    );
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
+}
+
+#[test]
+fn arm_is_idempotent_and_shows_in_the_heartbeat() {
+    let mut w = world();
+    for _ in 0..2 {
+        // MAVSDK retries byte-identical copies: each gets the same ACK.
+        let out =
+            send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, with(1.0, [f32::NAN; 6])));
+        assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    }
+    let MavMessage::HEARTBEAT(h) = heartbeat(w.state()) else { panic!("heartbeat") };
+    assert!(h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
+    let out = send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, with(0.0, [f32::NAN; 6])));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    assert!(!w.state().armed);
+}
+
+#[test]
+fn do_set_mode_armed_bit_is_not_an_arm_request() {
+    let mut w = world();
+    let out = send(
+        &mut w,
+        long(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            1,
+            with(129.0, [4.0, 5.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN]),
+        ),
+    );
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    assert_eq!(w.state().mode, FlightMode::Return);
+    assert!(!w.state().armed);
+    let out = send(
+        &mut w,
+        long(
+            MavCmd::MAV_CMD_DO_SET_MODE,
+            1,
+            with(1.0, [3.0, 0.0, f32::NAN, f32::NAN, f32::NAN, f32::NAN]),
+        ),
+    );
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_DENIED);
+    assert!(out.iter().any(|o| matches!(&o.payload, Payload::Msg(MavMessage::STATUSTEXT(_)))));
+}
+
+#[test]
+#[expect(deprecated, reason = "QGroundControl changes mode with SET_MODE")]
+fn set_mode_message_changes_the_next_heartbeat_without_an_ack() {
+    let mut w = world();
+    let out = send(
+        &mut w,
+        Decoded::Message {
+            from: GCS,
+            msg: Box::new(MavMessage::SET_MODE(SET_MODE_DATA {
+                custom_mode: FlightMode::Land.px4_custom_mode(),
+                target_system: 1,
+                base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+            })),
+        },
+    );
+    assert!(out.iter().all(|o| !matches!(&o.payload, Payload::Msg(MavMessage::COMMAND_ACK(_)))));
+    let MavMessage::HEARTBEAT(h) = heartbeat(w.state()) else { panic!("heartbeat") };
+    assert_eq!(h.custom_mode, FlightMode::Land.px4_custom_mode());
+}
