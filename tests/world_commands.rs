@@ -2,6 +2,8 @@
 //! command, from component 1, addressed to the sender; NaN parameters mean "keep current";
 //! target component 0 or 1 is this vehicle; unknown commands get UNSUPPORTED at once.
 
+#![expect(deprecated, reason = "clients still send the legacy request commands tested here")]
+
 use hexpilot::geo::GeoPoint;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
@@ -98,7 +100,7 @@ fn other_components_are_ignored_and_unknown_requests_unsupported() {
     );
     let out = send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 1, with(435.0, [0.0; 6])));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
-    let out = send(&mut w, long(MavCmd::MAV_CMD_DO_SET_ROI, 1, NAN7));
+    let out = send(&mut w, long(MavCmd::MAV_CMD_DO_SET_ROI_LOCATION, 1, NAN7));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
 }
 
@@ -200,7 +202,6 @@ fn do_set_mode_armed_bit_is_not_an_arm_request() {
 }
 
 #[test]
-#[expect(deprecated, reason = "QGroundControl changes mode with SET_MODE")]
 fn set_mode_message_changes_the_next_heartbeat_without_an_ack() {
     let mut w = world();
     let out = send(
