@@ -13,7 +13,7 @@
 //! reported, good rows applied).
 
 use super::meta::{ParamMeta, ParamType, is_i32};
-use super::store::{ParamStore, ParamValue, check};
+use super::store::{ParamStore, ParamValue, check, out_of_range};
 
 /// One bad row in a `.params` file: `FILE:LINE: what is wrong (name, value, allowed range)`.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
@@ -74,7 +74,7 @@ struct Row<'a> {
     ty: Option<&'a str>,
 }
 
-fn split_row(line: &str) -> Option<Result<(&str, &str, Option<&str>), String>> {
+fn split_row(line_no: usize, line: &str) -> Option<Result<Row<'_>, String>> {
     let t = line.trim();
     if t.is_empty() || t.starts_with('#') {
         return None;
@@ -85,12 +85,12 @@ fn split_row(line: &str) -> Option<Result<(&str, &str, Option<&str>), String>> {
             if sys.parse::<u8>().is_err() || comp.parse::<u8>().is_err() {
                 Err(format!("vehicle and component ids {sys:?} {comp:?} must be 0..255"))
             } else {
-                Ok((*name, *value, Some(*ty)))
+                Ok(Row { line: line_no, name, value, ty: Some(*ty) })
             }
         }
-        [name, value] => Ok((*name, *value, None)),
+        [name, value] => Ok(Row { line: line_no, name, value, ty: None }),
         [one] if one.contains(',') => match one.split_once(',') {
-            Some((n, v)) => Ok((n, v, None)),
+            Some((name, value)) => Ok(Row { line: line_no, name, value, ty: None }),
             None => Err("expected NAME,VALUE".into()),
         },
         _ => Err(format!(
@@ -120,6 +120,9 @@ fn parse_value(meta: &ParamMeta, text: &str, ty: Option<&str>) -> Result<ParamVa
             ParamValue::Real32(f)
         }
         ParamType::Int32 if is_i32(v) => ParamValue::Int32(v as i32),
+        ParamType::Int32 if v.is_finite() && v.fract() == 0.0 => {
+            return Err(out_of_range(meta, v).to_string());
+        }
         ParamType::Int32 => {
             return Err(format!("{} is INT32: value {text} is not an integer", meta.name));
         }
@@ -142,13 +145,13 @@ impl ParamStore {
             message,
         };
         for (i, line) in text.lines().enumerate() {
-            let row = match split_row(line) {
+            let row = match split_row(i + 1, line) {
                 None => continue,
                 Some(Err(m)) => {
                     bad.push(err(i + 1, m));
                     continue;
                 }
-                Some(Ok((name, value, ty))) => Row { line: i + 1, name, value, ty },
+                Some(Ok(row)) => row,
             };
             let Some(index) = self.index_of(row.name) else {
                 bad.push(err(

@@ -226,6 +226,7 @@ impl ParamStore {
         match meta.ty {
             ParamType::Real32 => Ok(ParamValue::Real32(value as f32)),
             ParamType::Int32 if is_i32(value) => Ok(ParamValue::Int32(value as i32)),
+            ParamType::Int32 if value.fract() == 0.0 => Err(out_of_range(meta, value)),
             ParamType::Int32 => Err(ParamError::NotIntegral { name, value }),
         }
     }
@@ -277,8 +278,13 @@ pub fn check(meta: &ParamMeta, value: ParamValue) -> Result<(), ParamError> {
         ParamValue::Int32(_) => v >= meta.min && v <= meta.max,
     };
     if !in_range {
-        let unit = if meta.unit.is_empty() { String::new() } else { format!(" {}", meta.unit) };
-        return Err(ParamError::OutOfRange { name, value: v, min: meta.min, max: meta.max, unit });
+        return Err(out_of_range(meta, v));
     }
     Ok(())
+}
+
+/// The out-of-range error for `value` (used by the file loader too).
+pub(crate) fn out_of_range(meta: &ParamMeta, value: f64) -> ParamError {
+    let unit = if meta.unit.is_empty() { String::new() } else { format!(" {}", meta.unit) };
+    ParamError::OutOfRange { name: meta.name.clone(), value, min: meta.min, max: meta.max, unit }
 }
