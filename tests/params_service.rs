@@ -202,6 +202,8 @@ fn refused_sets_echo_the_unchanged_value_and_explain() {
     assert_refused(set_msg("MPC_XY_CRUISE", 99.0, real), out_of_range, "MPC_XY_CRUISE=99");
     assert_refused(set_msg("MPC_XY_CRUISE", 99.0, real), out_of_range, "0.5..30");
     assert_refused(set_msg("MPC_XY_CRUISE", f32::NAN, real), out_of_range, "not finite");
+    let huge = set_msg("MPC_Z_VEL_MAX_UP", 3.0e38, real);
+    assert_refused(huge, out_of_range, "MPC_Z_VEL_MAX_UP=3.00e38 refused: 0.5..8");
     assert_refused(set_msg("MPC_XY_CRUISE", f32::NEG_INFINITY, real), out_of_range, "finite");
     let mismatch = MavParamError::MAV_PARAM_ERROR_TYPE_MISMATCH;
     assert_refused(set_msg("MIS_ITEMS_MAX", 5.0, real), mismatch, "send as INT32");

@@ -61,6 +61,13 @@ pub fn render_markdown(metas: &[ParamMeta]) -> String {
          than the one below is refused and not stored.\n",
         metas.len()
     ));
+    out.push_str(
+        "\nFiles: `params/default.params` (QGroundControl format, generated) holds the defaults. \
+         A file given with `--params` is checked strictly: an unknown name, a wrong type column \
+         or an out-of-range value stops startup with one line per bad row. Values changed at \
+         run time persist in `<state-dir>/params.params`; a bad row there (for example after a \
+         parameter was renamed) is logged and skipped.\n",
+    );
     for (group, params) in groups {
         out.push_str(&format!("\n## {group} (`params/{group}.toml`)\n\n"));
         out.push_str("| Name | Type | Default | Min | Max | Unit | Description |\n");

@@ -136,14 +136,15 @@ fn refusal_text(store: &ParamStore, err: &ParamError) -> String {
         ParamError::NotIntegral { name, value } => format!("Param {name}={value:.3}: not int"),
         ParamError::OutOfRange { name, value, min, max, .. } => {
             let ty = store.meta(name).map_or(ParamType::Real32, |m| m.ty);
-            format!(
-                "{name}={} refused: {}..{}",
-                format_number(ty, *value),
-                format_number(ty, *min),
-                format_number(ty, *max)
-            )
+            let (v, lo, hi) = (short(ty, *value), short(ty, *min), short(ty, *max));
+            format!("{name}={v} refused: {lo}..{hi}")
         }
     }
+}
+
+/// A number short enough for a 50-byte STATUSTEXT: plain below 1e6, else 3-digit exponent form.
+fn short(ty: ParamType, v: f64) -> String {
+    if v.abs() >= 1e6 { format!("{v:.2e}") } else { format_number(ty, v) }
 }
 
 impl ParamService {
