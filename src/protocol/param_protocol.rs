@@ -299,20 +299,24 @@ fn set(
                 out.replies.push((from, m));
             }
         }
-        Err(err) => {
-            tracing::debug!("PARAM_SET from {from:?} refused: {err}");
-            let code = match err {
-                ParamError::WrongType { .. } => MavParamError::MAV_PARAM_ERROR_TYPE_MISMATCH,
-                ParamError::Unknown { .. } => missing(),
-                _ => MavParamError::MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
-            };
-            let index_field = i16::try_from(index).unwrap_or(-1);
-            out.replies.push((from, param_error(from, name, index_field, code)));
-            if let Some(m) = value_at(store, index) {
-                out.replies.push((from, m));
-            }
-            let text = refusal_text(store, &err);
-            out.replies.push((from, statustext(MavSeverity::MAV_SEVERITY_WARNING, &text)));
-        }
+        Err(err) => refuse(from, index, &err, store, out),
     }
+}
+
+/// PARAM_ERROR, the echo of the unchanged value, and one STATUSTEXT for a refused set.
+fn refuse(from: MavId, index: usize, err: &ParamError, store: &ParamStore, out: &mut ParamOutput) {
+    tracing::debug!("PARAM_SET from {from:?} refused: {err}");
+    let code = match err {
+        ParamError::WrongType { .. } => MavParamError::MAV_PARAM_ERROR_TYPE_MISMATCH,
+        ParamError::Unknown { .. } => missing(),
+        _ => MavParamError::MAV_PARAM_ERROR_VALUE_OUT_OF_RANGE,
+    };
+    let name = store.at(index).map_or("", |(m, _)| m.name.as_str());
+    let index_field = i16::try_from(index).unwrap_or(-1);
+    out.replies.push((from, param_error(from, name, index_field, code)));
+    if let Some(m) = value_at(store, index) {
+        out.replies.push((from, m));
+    }
+    let text = refusal_text(store, err);
+    out.replies.push((from, statustext(MavSeverity::MAV_SEVERITY_WARNING, &text)));
 }
