@@ -23,6 +23,7 @@ fn world() -> SimWorld {
         own: MavId { system_id: 1, component_id: 1 },
         home: GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 },
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
+        params: hexpilot::params::ParamStore::from_embedded().expect("embedded params"),
     })
 }
 

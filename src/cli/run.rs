@@ -5,6 +5,7 @@ use clap::Args;
 use hexpilot::geo::GeoPoint;
 use hexpilot::link::tlog::TlogWriter;
 use hexpilot::link::udp::UdpLink;
+use hexpilot::params::ParamStore;
 use hexpilot::protocol::MavId;
 use hexpilot::sim::clock::Pacing;
 use hexpilot::sim::runner::Runner;
@@ -12,10 +13,13 @@ use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use std::io::BufWriter;
 use std::net::{IpAddr, SocketAddr};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Default home: Linköping, Sweden (58.3925° N, 15.5708° E, 90 m AMSL).
 pub const DEFAULT_HOME: &str = "58.3925,15.5708,90";
+
+/// Default `--params` file.
+pub const DEFAULT_PARAMS: &str = "params/default.params";
 
 /// Options of `hexpilot run`.
 #[derive(Debug, Args)]
@@ -37,7 +41,7 @@ pub struct RunArgs {
     #[arg(long, value_name = "LAT,LON,ALT", default_value = DEFAULT_HOME, allow_hyphen_values = true)]
     pub home: String,
     /// Parameter file (QGroundControl .params format) with values over the built-in defaults.
-    #[arg(long, value_name = "FILE", default_value = "params/default.params")]
+    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
     pub params: PathBuf,
     /// Where changed parameters and stored missions persist [default: state/N].
     #[arg(long, value_name = "DIR")]
@@ -81,6 +85,21 @@ async fn bind_link(
     })
 }
 
+/// Defaults, then the `--params` file (strict; the default path may be absent when run from
+/// elsewhere: the defaults are built in), then the persisted overrides of the state dir.
+pub fn load_params(file: &Path, state_dir: &Path) -> Result<ParamStore> {
+    let mut params = ParamStore::from_embedded().context("built-in parameter metadata")?;
+    let is_default = file == Path::new(DEFAULT_PARAMS);
+    if file.exists() || !is_default {
+        params.load_params_file(file).map_err(|e| anyhow!("{e}"))?;
+    }
+    params.commit_baseline();
+    for warning in params.load_overrides(state_dir) {
+        tracing::warn!("{warning}");
+    }
+    Ok(params)
+}
+
 /// Runs the vehicle until SIGINT or SIGTERM.
 pub fn run(args: RunArgs) -> Result<()> {
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
@@ -103,10 +122,13 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let gcs = bind_link("GCS", gcs_bind, args.gcs_remote, "--instance (or --bind)").await?;
     let api = bind_link("API", api_bind, api_remote, "--instance (or --bind)").await?;
     let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
+    let state_dir = args.state_dir.clone().unwrap_or_else(|| PathBuf::from(format!("state/{n}")));
+    let params = load_params(&args.params, &state_dir)?;
     let world = SimWorld::new(WorldConfig {
         own,
         home,
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
+        params,
     });
     let tlog = match &args.tlog {
         Some(p) => {
@@ -123,7 +145,8 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         args.speedup
     );
     let runner =
-        Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog);
+        Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog)
+            .with_state_dir(state_dir);
     let stats = runner.run(shutdown_signal()).await;
     tracing::info!(?stats, "hexpilot stopped");
     Ok(())

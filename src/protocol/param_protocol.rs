@@ -21,7 +21,6 @@ use std::collections::BTreeMap;
 
 use mavlink::dialects::common::{
     MavMessage, MavParamError, MavParamType, MavSeverity, PARAM_ERROR_DATA, PARAM_VALUE_DATA,
-    STATUSTEXT_DATA,
 };
 
 use super::MavId;
@@ -30,9 +29,6 @@ use crate::time::SimTime;
 
 /// `param_index` for unsolicited PARAM_VALUE messages (a value changed by the vehicle itself).
 pub const PARAM_INDEX_UNSOLICITED: u16 = 65535;
-
-/// Longest STATUSTEXT text in one message (bytes).
-const STATUSTEXT_LEN: usize = 50;
 
 /// What one call produced.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -113,19 +109,7 @@ fn param_error(to: MavId, name: &str, index: i16, error: MavParamError) -> MavMe
     })
 }
 
-/// A STATUSTEXT of one line, cut to 50 bytes at a character boundary.
-pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
-    let mut end = text.len().min(STATUSTEXT_LEN);
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-        severity,
-        text: text[..end].into(),
-        id: 0,
-        chunk_seq: 0,
-    })
-}
+pub use crate::telemetry::encode::statustext;
 
 /// The short STATUSTEXT line for a refused set (fits 50 bytes for 16-character names).
 fn refusal_text(store: &ParamStore, err: &ParamError) -> String {

@@ -13,6 +13,7 @@ use std::fs::File;
 use std::future::Future;
 use std::io::BufWriter;
 use std::net::SocketAddr;
+use std::path::PathBuf;
 use std::time::Duration;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
@@ -48,6 +49,7 @@ pub struct Runner {
     pacing: Pacing,
     tlog: Option<TlogWriter<BufWriter<File>>>,
     stats: DecodeStats,
+    state_dir: Option<PathBuf>,
 }
 
 impl Runner {
@@ -59,7 +61,34 @@ impl Runner {
         tlog: Option<TlogWriter<BufWriter<File>>>,
     ) -> Self {
         let encoders = links.iter().map(|_| Encoder::new(world.own())).collect();
-        Self { world, links, encoders, pacing, tlog, stats: DecodeStats::default() }
+        Self {
+            world,
+            links,
+            encoders,
+            pacing,
+            tlog,
+            stats: DecodeStats::default(),
+            state_dir: None,
+        }
+    }
+
+    /// Persist changed parameters and missions in `dir`.
+    pub fn with_state_dir(mut self, dir: PathBuf) -> Self {
+        self.state_dir = Some(dir);
+        self
+    }
+
+    fn persist(&mut self) {
+        let dirty = self.world.take_dirty();
+        let Some(dir) = self.state_dir.as_deref() else { return };
+        if dirty.params
+            && let Err(e) = self.world.params().save_overrides(dir)
+        {
+            tracing::error!(
+                "saving parameters to {} failed: {e}; changes live until restart",
+                dir.display()
+            );
+        }
     }
 
     /// Runs until `shutdown` resolves.
@@ -79,7 +108,10 @@ impl Runner {
             let wake = self.next_wake(start, now);
             tokio::select! {
                 r = rx.recv() => match r {
-                    Some(d) => self.on_datagram(d, self.sim_now(start), &mut out),
+                    Some(d) => {
+                        self.on_datagram(d, self.sim_now(start), &mut out);
+                        self.persist();
+                    }
                     None => break,
                 },
                 () = tokio::time::sleep_until(wake) => {}

@@ -4,9 +4,11 @@
 
 use super::outbound::{Dest, LinkId, Outbound, Payload};
 use crate::geo::GeoPoint;
+use crate::params::ParamStore;
 use crate::protocol::MavId;
 use crate::protocol::codec::Decoded;
 use crate::protocol::command::CommandRequest;
+use crate::protocol::param_protocol::ParamService;
 use crate::telemetry::encode::{self, statustext};
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
 use crate::time::SimTime;
@@ -24,6 +26,17 @@ pub struct WorldConfig {
     pub home: GeoPoint,
     /// The links, in `LinkId` order, with their default stream profile.
     pub links: Vec<LinkProfile>,
+    /// Parameters, loaded (defaults, `--params` file, persisted overrides).
+    pub params: ParamStore,
+}
+
+/// What changed since the runtime last persisted state.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Dirty {
+    /// A parameter changed.
+    pub params: bool,
+    /// The stored mission or fence changed.
+    pub missions: bool,
 }
 
 /// One simulated vehicle.
@@ -33,6 +46,9 @@ pub struct SimWorld {
     pub(super) state: VehicleState,
     pub(super) links: Vec<Scheduler>,
     pub(super) now: SimTime,
+    pub(super) params: ParamStore,
+    param_svc: ParamService,
+    pub(super) dirty: Dirty,
 }
 
 impl SimWorld {
@@ -43,6 +59,9 @@ impl SimWorld {
             state: VehicleState::on_ground_at(cfg.home),
             links: cfg.links.iter().map(|p| Scheduler::new(*p)).collect(),
             now: SimTime::ZERO,
+            params: cfg.params,
+            param_svc: ParamService::new(cfg.own),
+            dirty: Dirty::default(),
         }
     }
 
@@ -54,6 +73,16 @@ impl SimWorld {
     /// The current vehicle state.
     pub fn state(&self) -> &VehicleState {
         &self.state
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &ParamStore {
+        &self.params
+    }
+
+    /// What changed since the last call (the runtime persists it).
+    pub fn take_dirty(&mut self) -> Dirty {
+        std::mem::take(&mut self.dirty)
     }
 
     /// Simulated time reached so far.
@@ -100,6 +129,15 @@ impl SimWorld {
             }
             MavMessage::COMMAND_INT(d) => {
                 self.handle_command(link, from, &CommandRequest::from_int(d), now, out);
+            }
+            MavMessage::PARAM_REQUEST_LIST(_)
+            | MavMessage::PARAM_REQUEST_READ(_)
+            | MavMessage::PARAM_SET(_) => {
+                let r = self.param_svc.handle(now, from, msg, &mut self.params);
+                out.extend(
+                    r.replies.into_iter().map(|(to, m)| Outbound::msg(Dest::Peer(link, to), m)),
+                );
+                self.dirty.params |= !r.changed.is_empty();
             }
             _ => self.handle_legacy(link, from, msg, now, out),
         }
