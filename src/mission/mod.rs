@@ -1,3 +1,6 @@
 //! Missions: the stored item lists (mission, fence, rally) and their interpretation.
 pub mod fence;
 pub mod item;
+pub mod persist;
+pub mod store;
+pub mod validate;

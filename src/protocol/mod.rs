@@ -2,6 +2,8 @@
 //! out. Nothing here touches a socket or a clock.
 pub mod convert;
 pub mod mission_protocol;
+pub mod mission_upload;
+pub mod mission_wire;
 pub mod param_protocol;
 
 /// A MAVLink identity: system and component id.
