@@ -24,10 +24,11 @@
 
 use super::MavId;
 use super::mission_upload::{Completed, Upload};
-use super::mission_wire::{ack, count, item_reply, kind_of, statustext};
+use super::mission_wire::{ack, count, from_int, from_legacy, item_reply, kind_of, statustext};
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::store::MissionStore;
 use crate::time::{SimDuration, SimTime};
+use mavlink::Message;
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType, MavSeverity};
 
 /// Re-request an item after this long without it (PX4 MAVLINK_MISSION_RETRY_TIMEOUT_DEFAULT).
@@ -151,53 +152,36 @@ impl MissionService {
     ) -> MissionOutput {
         let mut out = MissionOutput::default();
         self.expire(now, &mut out);
-        let ok = |ts, tc| self.is_for_us(ts, tc);
+        let targets = (msg.target_system_id(), msg.target_component_id());
+        let (Some(ts), Some(tc)) = targets else { return out };
+        if !self.is_for_us(ts, tc) {
+            return out;
+        }
+        let o = &mut out;
         match msg {
-            MavMessage::MISSION_COUNT(d) if ok(d.target_system, d.target_component) => {
-                self.on_count(now, from, d, store, &mut out);
+            MavMessage::MISSION_COUNT(d) => self.on_count(now, from, d, store, o),
+            MavMessage::MISSION_ITEM_INT(d) => {
+                let item = kind_of(d.mission_type).map(|k| from_int(d, k));
+                let received = (d.seq, d.mission_type, item);
+                self.on_item(now, from, received, true, store, extra_check, o);
             }
-            MavMessage::MISSION_ITEM_INT(d) if ok(d.target_system, d.target_component) => {
-                let item = kind_of(d.mission_type).map(|k| super::mission_wire::from_int(d, k));
-                self.on_item(
-                    now,
-                    from,
-                    (d.seq, d.mission_type, item),
-                    true,
-                    store,
-                    extra_check,
-                    &mut out,
-                );
+            MavMessage::MISSION_ITEM(d) => {
+                let item = kind_of(d.mission_type).map(|k| from_legacy(d, k));
+                let received = (d.seq, d.mission_type, item);
+                self.on_item(now, from, received, false, store, extra_check, o);
             }
-            MavMessage::MISSION_ITEM(d) if ok(d.target_system, d.target_component) => {
-                let item = kind_of(d.mission_type).map(|k| super::mission_wire::from_legacy(d, k));
-                self.on_item(
-                    now,
-                    from,
-                    (d.seq, d.mission_type, item),
-                    false,
-                    store,
-                    extra_check,
-                    &mut out,
-                );
+            MavMessage::MISSION_REQUEST_INT(d) => {
+                self.on_request(now, from, d.seq, d.mission_type, true, store, o);
             }
-            MavMessage::MISSION_REQUEST_INT(d) if ok(d.target_system, d.target_component) => {
-                self.on_request(now, from, d.seq, d.mission_type, true, store, &mut out);
+            MavMessage::MISSION_REQUEST(d) => {
+                self.on_request(now, from, d.seq, d.mission_type, false, store, o);
             }
-            MavMessage::MISSION_REQUEST(d) if ok(d.target_system, d.target_component) => {
-                self.on_request(now, from, d.seq, d.mission_type, false, store, &mut out);
+            MavMessage::MISSION_REQUEST_LIST(d) => {
+                self.on_request_list(now, from, d.mission_type, store, o);
             }
-            MavMessage::MISSION_REQUEST_LIST(d) if ok(d.target_system, d.target_component) => {
-                self.on_request_list(now, from, d.mission_type, store, &mut out);
-            }
-            MavMessage::MISSION_ACK(d) if ok(d.target_system, d.target_component) => {
-                self.on_ack(now, from, d.mavtype, &mut out);
-            }
-            MavMessage::MISSION_CLEAR_ALL(d) if ok(d.target_system, d.target_component) => {
-                self.on_clear(from, d.mission_type, store, &mut out);
-            }
-            MavMessage::MISSION_SET_CURRENT(d) if ok(d.target_system, d.target_component) => {
-                on_set_current(from, d.seq, store, &mut out);
-            }
+            MavMessage::MISSION_ACK(d) => self.on_ack(now, from, d.mavtype, o),
+            MavMessage::MISSION_CLEAR_ALL(d) => self.on_clear(from, d.mission_type, store, o),
+            MavMessage::MISSION_SET_CURRENT(d) => on_set_current(from, d.seq, store, o),
             _ => {}
         }
         out

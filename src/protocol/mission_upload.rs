@@ -75,6 +75,24 @@ fn result_for(field: Field) -> MavMissionResult {
     }
 }
 
+/// MISSION_COUNT 0: clear the list and ACK ACCEPTED (PX4).
+fn clear_by_count(
+    from: MavId,
+    kind: MissionKind,
+    t: MavMissionType,
+    store: &mut MissionStore,
+    out: &mut MissionOutput,
+) {
+    store.clear(kind);
+    if kind != MissionKind::Rally {
+        out.events.push(MissionEvent::Cleared(kind));
+    }
+    if kind == MissionKind::Mission {
+        out.events.push(MissionEvent::CurrentSet(0));
+    }
+    out.send(from, ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, t));
+}
+
 impl MissionService {
     /// MISSION_COUNT: start (or restart) an upload, clear on count 0, refuse rally and
     /// oversize lists.
@@ -104,14 +122,7 @@ impl MissionService {
         }
         self.completed = None;
         if d.count == 0 {
-            store.clear(kind);
-            if kind != MissionKind::Rally {
-                out.events.push(MissionEvent::Cleared(kind));
-            }
-            if kind == MissionKind::Mission {
-                out.events.push(MissionEvent::CurrentSet(0));
-            }
-            return out.send(from, ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, t));
+            return clear_by_count(from, kind, t, store, out);
         }
         if kind == MissionKind::Rally {
             let why = "Rally points are not supported; upload refused";
