@@ -1,4 +1,8 @@
-//! Missions: the stored item lists (mission, fence, rally) and their interpretation.
+//! Missions: the stored item lists (mission, fence, rally), their validation and persistence,
+//! and their interpretation into navigation steps.
 pub mod fence;
 pub mod item;
 pub mod nav;
+pub mod persist;
+pub mod store;
+pub mod validate;
