@@ -24,6 +24,7 @@ fn world() -> SimWorld {
         home: GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 },
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
         params: hexpilot::params::ParamStore::from_embedded().expect("embedded params"),
+        missions: hexpilot::mission::store::MissionStore::new(),
     })
 }
 

@@ -5,6 +5,8 @@ use clap::Args;
 use hexpilot::geo::GeoPoint;
 use hexpilot::link::tlog::TlogWriter;
 use hexpilot::link::udp::UdpLink;
+use hexpilot::mission::persist;
+use hexpilot::mission::store::MissionStore;
 use hexpilot::params::ParamStore;
 use hexpilot::protocol::MavId;
 use hexpilot::sim::clock::Pacing;
@@ -100,6 +102,19 @@ pub fn load_params(file: &Path, state_dir: &Path) -> Result<ParamStore> {
     Ok(params)
 }
 
+/// The stored mission and fence; a corrupt or invalid file is set aside and the vehicle starts
+/// with none (logged as an error), so a bad file never stops the vehicle.
+pub fn load_missions(state_dir: &Path) -> MissionStore {
+    match persist::load(state_dir) {
+        Ok(store) => store,
+        Err(e) => {
+            let aside = persist::set_aside(state_dir).map(|p| p.display().to_string());
+            tracing::error!("{e}; starting with no mission (bad file moved to {aside:?})");
+            MissionStore::new()
+        }
+    }
+}
+
 /// Runs the vehicle until SIGINT or SIGTERM.
 pub fn run(args: RunArgs) -> Result<()> {
     if !(args.speedup.is_finite() && args.speedup > 0.0) {
@@ -129,6 +144,7 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         home,
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
         params,
+        missions: load_missions(&state_dir),
     });
     let tlog = match &args.tlog {
         Some(p) => {

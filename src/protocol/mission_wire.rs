@@ -8,11 +8,10 @@
 use super::MavId;
 use super::convert::{int_xy_to_legacy, legacy_xy_to_int};
 use crate::mission::item::{MissionItem, MissionKind, frame};
-use crate::mission::validate::truncate_50;
 use mavlink::dialects::common::{
     MISSION_ACK_DATA, MISSION_COUNT_DATA, MISSION_ITEM_DATA, MISSION_ITEM_INT_DATA,
     MISSION_REQUEST_DATA, MISSION_REQUEST_INT_DATA, MavCmd, MavFrame, MavMessage, MavMissionResult,
-    MavMissionType, MavSeverity, STATUSTEXT_DATA,
+    MavMissionType,
 };
 use mavlink::{MavlinkVersion, MessageData};
 
@@ -73,16 +72,7 @@ pub fn request(to: MavId, seq: u16, kind: MissionKind, int_mode: bool) -> MavMes
     }
 }
 
-/// STATUSTEXT (text cut to 50 bytes), single chunk.
-pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
-    let text = truncate_50(text.to_string());
-    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-        severity,
-        text: text.as_str().into(),
-        id: 0,
-        chunk_seq: 0,
-    })
-}
+pub use crate::telemetry::encode::statustext;
 
 /// The stored item for a received MISSION_ITEM_INT.
 pub fn from_int(d: &MISSION_ITEM_INT_DATA, kind: MissionKind) -> MissionItem {

@@ -2,7 +2,7 @@
 //! allowed, and what the heartbeat reports. Flying the modes is the flight module's job.
 
 use super::commands::Verdict;
-use super::outbound::Outbound;
+use super::outbound::{Dest, Outbound};
 use super::world::SimWorld;
 use crate::protocol::command::CommandRequest;
 use crate::time::SimTime;
@@ -104,19 +104,23 @@ impl SimWorld {
         &mut self,
         req: &CommandRequest,
         _now: SimTime,
-        _out: &mut Vec<Outbound>,
+        out: &mut Vec<Outbound>,
     ) -> Verdict {
-        match req.param(1) {
-            Some(seq)
-                if seq >= 0.0
-                    && seq.fract() == 0.0
-                    && (seq as u32) < u32::from(self.state.mission_total) =>
-            {
-                self.state.mission_seq = seq as u16;
-                Verdict::accepted()
+        let ok = match req.param(1) {
+            Some(seq) if seq >= 0.0 && seq.fract() == 0.0 && seq < 65536.0 => {
+                self.missions.set_current(seq as u16)
             }
-            _ => Verdict::with(MavResult::MAV_RESULT_DENIED),
+            _ => false,
+        };
+        if !ok {
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
         }
+        self.sync_mission_state();
+        out.push(Outbound::msg(
+            Dest::AllLinks,
+            crate::telemetry::encode::mission_current(&self.state),
+        ));
+        Verdict::accepted()
     }
 
     /// DO_REPOSITION (goto).

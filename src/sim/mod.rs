@@ -7,4 +7,5 @@ pub mod commands;
 pub mod outbound;
 #[cfg(feature = "runtime")]
 pub mod runner;
+pub mod upload_check;
 pub mod world;

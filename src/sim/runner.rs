@@ -89,6 +89,14 @@ impl Runner {
                 dir.display()
             );
         }
+        if dirty.missions
+            && let Err(e) = crate::mission::persist::save(dir, self.world.missions())
+        {
+            tracing::error!(
+                "saving missions to {} failed: {e}; they live until restart",
+                dir.display()
+            );
+        }
     }
 
     /// Runs until `shutdown` resolves.

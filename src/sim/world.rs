@@ -3,11 +3,15 @@
 //! nor touches a socket: both return [`Outbound`] messages for the runtime to send.
 
 use super::outbound::{Dest, LinkId, Outbound, Payload};
+use super::upload_check::UploadContext;
 use crate::geo::GeoPoint;
+use crate::mission::item::{MissionItem, MissionKind};
+use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
 use crate::protocol::MavId;
 use crate::protocol::codec::Decoded;
 use crate::protocol::command::CommandRequest;
+use crate::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionService};
 use crate::protocol::param_protocol::ParamService;
 use crate::telemetry::encode::{self, statustext};
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
@@ -28,6 +32,8 @@ pub struct WorldConfig {
     pub links: Vec<LinkProfile>,
     /// Parameters, loaded (defaults, `--params` file, persisted overrides).
     pub params: ParamStore,
+    /// Stored mission and fence (loaded from the state dir).
+    pub missions: MissionStore,
 }
 
 /// What changed since the runtime last persisted state.
@@ -49,12 +55,20 @@ pub struct SimWorld {
     pub(super) params: ParamStore,
     param_svc: ParamService,
     pub(super) dirty: Dirty,
+    pub(super) missions: MissionStore,
+    mission_svc: MissionService,
+    /// The link the current mission transfer runs on (for retries).
+    mission_link: LinkId,
+    /// What the upload check needs, kept apart from the store it guards.
+    upload_ctx: UploadContext,
 }
 
 impl SimWorld {
     /// A vehicle standing disarmed at home.
     pub fn new(cfg: WorldConfig) -> Self {
-        Self {
+        let max_items =
+            cfg.params.get_i32("MIS_ITEMS_MAX").map_or(1000, |n| n.clamp(1, 65535) as u16);
+        let mut w = Self {
             own: cfg.own,
             state: VehicleState::on_ground_at(cfg.home),
             links: cfg.links.iter().map(|p| Scheduler::new(*p)).collect(),
@@ -62,7 +76,14 @@ impl SimWorld {
             params: cfg.params,
             param_svc: ParamService::new(cfg.own),
             dirty: Dirty::default(),
-        }
+            mission_svc: MissionService::new(cfg.own, max_items),
+            missions: cfg.missions,
+            mission_link: LinkId(0),
+            upload_ctx: UploadContext::new(cfg.home),
+        };
+        w.upload_ctx.refresh(&w.missions);
+        w.sync_mission_state();
+        w
     }
 
     /// The vehicle's identity.
@@ -78,6 +99,11 @@ impl SimWorld {
     /// The parameters.
     pub fn params(&self) -> &ParamStore {
         &self.params
+    }
+
+    /// The stored mission and fence.
+    pub fn missions(&self) -> &MissionStore {
+        &self.missions
     }
 
     /// What changed since the last call (the runtime persists it).
@@ -130,6 +156,12 @@ impl SimWorld {
             MavMessage::COMMAND_INT(d) => {
                 self.handle_command(link, from, &CommandRequest::from_int(d), now, out);
             }
+            MavMessage::MISSION_COUNT(_)
+            | MavMessage::MISSION_ITEM_INT(_)
+            | MavMessage::MISSION_REQUEST_INT(_)
+            | MavMessage::MISSION_REQUEST_LIST(_)
+            | MavMessage::MISSION_ACK(_)
+            | MavMessage::MISSION_CLEAR_ALL(_) => self.handle_mission(link, from, msg, now, out),
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => {
@@ -155,6 +187,9 @@ impl SimWorld {
         out: &mut Vec<Outbound>,
     ) {
         match msg {
+            MavMessage::MISSION_ITEM(_)
+            | MavMessage::MISSION_REQUEST(_)
+            | MavMessage::MISSION_SET_CURRENT(_) => self.handle_mission(link, from, msg, now, out),
             MavMessage::SET_MODE(d) if d.target_system == self.own.system_id => {
                 self.handle_set_mode(d.custom_mode, now, out);
             }
@@ -185,10 +220,60 @@ impl SimWorld {
         }
     }
 
+    fn handle_mission(
+        &mut self,
+        link: LinkId,
+        from: MavId,
+        msg: &MavMessage,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) {
+        if !self.mission_svc.busy() {
+            self.mission_link = link;
+        }
+        let ctx = &self.upload_ctx;
+        let check =
+            |kind: MissionKind, items: &[MissionItem]| super::upload_check::check(ctx, kind, items);
+        let r = self.mission_svc.handle(now, from, msg, &mut self.missions, &check);
+        self.apply_mission_output(r, out);
+    }
+
+    fn apply_mission_output(&mut self, r: MissionOutput, out: &mut Vec<Outbound>) {
+        let link = self.mission_link;
+        out.extend(r.replies.into_iter().map(|(to, m)| Outbound::msg(Dest::Peer(link, to), m)));
+        for ev in r.events {
+            match ev {
+                MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
+                    self.dirty.missions = true;
+                    self.upload_ctx.refresh(&self.missions);
+                }
+                MissionEvent::CurrentSet(_) => {}
+            }
+            self.sync_mission_state();
+            out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.state)));
+        }
+    }
+
+    /// Copies the store's mission size and current seq into the reported state.
+    pub(super) fn sync_mission_state(&mut self) {
+        use crate::vehicle::MissionState;
+        self.state.mission_total = self.missions.count(MissionKind::Mission);
+        self.state.mission_seq = self.missions.current_seq();
+        if self.state.mission_total == 0 {
+            self.state.mission_state = MissionState::NoMission;
+        } else if self.state.mission_state == MissionState::NoMission {
+            self.state.mission_state = MissionState::NotStarted;
+        }
+    }
+
     /// Advances simulated time to `now` and emits the telemetry due on each link.
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
         if now > self.now {
             self.now = now;
+        }
+        if self.mission_svc.next_deadline().is_some_and(|d| d <= self.now) {
+            let r = self.mission_svc.poll(self.now, &self.missions);
+            self.apply_mission_output(r, out);
         }
         for (i, sched) in self.links.iter_mut().enumerate() {
             for stream in sched.due(self.now) {
@@ -202,7 +287,11 @@ impl SimWorld {
 
     /// The next simulated time at which `advance` has something to do.
     pub fn next_deadline(&self) -> Option<SimTime> {
-        self.links.iter().filter_map(Scheduler::next_deadline).min()
+        self.links
+            .iter()
+            .filter_map(Scheduler::next_deadline)
+            .chain(self.mission_svc.next_deadline())
+            .min()
     }
 
     /// Queues a STATUSTEXT to every link.
