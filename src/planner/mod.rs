@@ -1,5 +1,27 @@
 //! The honeycomb planner: A* over hexagonal cells stacked in flight levels, with 12 headings,
 //! the paper's Straight/Turn/Pitch maneuvers and per-node speed intervals (Chrpa & Komenda,
-//! ICAART 2011). See `docs/planner.md` for the model and every deviation from the paper.
+//! "Smoothed Hex-Grid Trajectory Planning Using Helicopter Dynamics", ICAART 2011).
+//!
+//! Pure: no I/O, no clock. Entry points: [`plan_mission`] (leg by leg from a start state),
+//! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
+//! from a file). `cli::run_plan` is the shell for `hexpilot plan`. See `docs/planner.md`.
 
+pub mod config;
+pub mod error;
+pub mod heuristic;
 pub mod hex;
+pub mod lattice;
+pub mod mission;
+pub mod moves;
+pub mod plan;
+pub mod queue;
+pub mod route;
+pub mod search;
+pub mod speed;
+pub mod zones;
+
+pub use config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
+pub use error::PlanError;
+pub use mission::{StartState, Waypoint, plan_mission, plan_on_lattice, plan_to};
+pub use plan::{Maneuver, Plan, PlanPoint};
+pub use route::{Route, plan_items, route_from_items};

@@ -1,0 +1,259 @@
+//! The honeycomb lattice of one planning problem: a rectangular window of cells (offset
+//! coordinates, row-major), a range of flight levels, the blocked raster and, per cell and
+//! level, the bit mask of legal Straights (target free and, for a diagonal, both flanking cells
+//! free, so no corner is cut).
+//!
+//! Cells are indexed `idx = row · ncols + col` with `col = r − c0` and `row = q + ⌊r/2⌋ − w0`
+//! (`c0` even, so a column's parity is the parity of `r`). A two-cell border is always blocked,
+//! so neighbour indices never leave the arrays.
+
+use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m, is_diagonal};
+use super::zones::ZoneNe;
+
+/// Border width in cells (blocked).
+pub const BORDER: usize = 2;
+
+/// A window of cells and flight levels.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Window {
+    /// Global column (axial r) of local column 0; even.
+    pub c0: i32,
+    /// Global row (q + ⌊r/2⌋) of local row 0.
+    pub w0: i32,
+    /// Columns, including the border.
+    pub ncols: usize,
+    /// Rows, including the border.
+    pub nrows: usize,
+    /// Lowest flight level index.
+    pub lmin: i32,
+    /// Number of flight levels.
+    pub nlev: usize,
+}
+
+impl Window {
+    /// The smallest window containing every point `(north_m, east_m)` grown by `margin_m`,
+    /// plus the border, for cell spacing `cell_m` and levels `lmin..=lmax`.
+    pub fn around(points: &[(f64, f64)], margin_m: f64, cell_m: f64, lmin: i32, lmax: i32) -> Self {
+        let init = (f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+        let b =
+            points.iter().fold(init, |b, &(n, e)| (b.0.min(n), b.1.min(e), b.2.max(n), b.3.max(e)));
+        let (n0, e0, n1, e1) = (b.0 - margin_m, b.1 - margin_m, b.2 + margin_m, b.3 + margin_m);
+        let col_m = cell_m * SQRT3 * 0.5;
+        let pad = BORDER as i32 + 1;
+        let mut c0 = (e0 / col_m).floor() as i32 - pad;
+        if c0 % 2 != 0 {
+            c0 -= 1;
+        }
+        let c1 = (e1 / col_m).ceil() as i32 + pad;
+        let w0 = (n0 / cell_m).floor() as i32 - pad;
+        let w1 = (n1 / cell_m).ceil() as i32 + pad;
+        Window {
+            c0,
+            w0,
+            ncols: (c1 - c0 + 1).max(1) as usize,
+            nrows: (w1 - w0 + 1).max(1) as usize,
+            lmin,
+            nlev: (lmax - lmin + 1).max(1) as usize,
+        }
+    }
+
+    /// Number of cells.
+    pub fn ncells(&self) -> usize {
+        self.ncols * self.nrows
+    }
+
+    /// Number of search states (cells × levels × headings).
+    pub fn nstates(&self) -> usize {
+        self.ncells() * self.nlev * HEADINGS
+    }
+}
+
+/// The lattice: window, geometry, blocked raster and legal-Straight masks.
+#[derive(Debug, Clone)]
+pub struct Lattice {
+    /// The window.
+    pub win: Window,
+    /// Cell centre spacing, m.
+    pub cell_m: f64,
+    /// Level height, m.
+    pub level_m: f64,
+    /// Blocked flag per `cell · nlev + level`.
+    pub blocked: Vec<bool>,
+    /// Legal-Straight bits (bit h = heading h) per `cell · nlev + level`.
+    pub masks: Vec<u16>,
+    /// Neighbour index offset per column parity and heading.
+    pub delta: [[isize; HEADINGS]; 2],
+    /// The zones that were rasterised (for errors and drawing).
+    pub zones: Vec<ZoneNe>,
+}
+
+impl Lattice {
+    /// Builds the lattice and rasterises `zones` with clearance `margin_m`.
+    pub fn new(win: Window, cell_m: f64, level_m: f64, margin_m: f64, zones: Vec<ZoneNe>) -> Self {
+        let mut delta = [[0isize; HEADINGS]; 2];
+        for (p, row) in delta.iter_mut().enumerate() {
+            for (h, d) in row.iter_mut().enumerate() {
+                let (dq, dr) = STEP[h];
+                let dw = dq + ((p as i32 + dr) >> 1);
+                *d = dw as isize * win.ncols as isize + dr as isize;
+            }
+        }
+        let n = win.ncells() * win.nlev;
+        let mut lat = Lattice {
+            win,
+            cell_m,
+            level_m,
+            blocked: vec![false; n],
+            masks: vec![0; n],
+            delta,
+            zones,
+        };
+        lat.rasterise(margin_m);
+        lat.build_masks();
+        lat
+    }
+
+    /// The cell at local index `cell`.
+    pub fn hex_of(&self, cell: usize) -> Hex {
+        let col = (cell % self.win.ncols) as i32 + self.win.c0;
+        let row = (cell / self.win.ncols) as i32 + self.win.w0;
+        Hex::new(row - (col >> 1), col)
+    }
+
+    /// The local index of `h`, or `None` outside the window or in its border.
+    pub fn cell_of(&self, h: Hex) -> Option<usize> {
+        let col = i64::from(h.r) - i64::from(self.win.c0);
+        let row = i64::from(h.q) + i64::from(h.r >> 1) - i64::from(self.win.w0);
+        let b = BORDER as i64;
+        let inside = (b..self.win.ncols as i64 - b).contains(&col)
+            && (b..self.win.nrows as i64 - b).contains(&row);
+        inside.then(|| row as usize * self.win.ncols + col as usize)
+    }
+
+    /// Index of the neighbour of `cell` one Straight along `h` (no bounds check needed for
+    /// cells off the border).
+    #[inline]
+    pub fn step(&self, cell: usize, h: usize) -> usize {
+        (cell as isize + self.delta[(cell % self.win.ncols) & 1][h]) as usize
+    }
+
+    /// Altitude above home of level index `lev` (0-based in the window), m.
+    pub fn level_alt_m(&self, lev: usize) -> f64 {
+        f64::from(self.win.lmin + lev as i32) * self.level_m
+    }
+
+    /// Whether `(cell, lev)` is blocked.
+    #[inline]
+    pub fn is_blocked(&self, cell: usize, lev: usize) -> bool {
+        self.blocked[cell * self.win.nlev + lev]
+    }
+
+    /// The zones that block `(cell, lev)` (labels), for readable errors.
+    pub fn blocking_zones(&self, cell: usize, lev: usize, margin_m: f64) -> Vec<String> {
+        let p = self.hex_of(cell).to_ne_m(self.cell_m);
+        let rad = circumradius_m(self.cell_m);
+        let alt = self.level_alt_m(lev);
+        let mut out: Vec<String> = self
+            .zones
+            .iter()
+            .filter(|z| !z.inclusion && z.applies_at(alt, self.level_m, margin_m))
+            .filter(|z| z.blocks_cell(p, rad, margin_m))
+            .map(|z| z.label.clone())
+            .collect();
+        let incl: Vec<&ZoneNe> = self.zones.iter().filter(|z| z.inclusion).collect();
+        let inside_any = incl.iter().any(|z| {
+            z.applies_at(alt, self.level_m, margin_m) && z.contains_cell(p, rad, margin_m)
+        });
+        if !incl.is_empty() && !inside_any {
+            out.push(format!("outside the allowed area ({})", incl[0].label));
+        }
+        out
+    }
+
+    fn cell_range(&self, bbox: (f64, f64, f64, f64), grow: f64) -> (usize, usize, usize, usize) {
+        let col_m = self.cell_m * SQRT3 * 0.5;
+        let clamp = |v: f64, n: usize| (v.max(0.0) as usize).min(n);
+        let c_lo =
+            clamp(((bbox.1 - grow) / col_m).floor() - 1.0 - f64::from(self.win.c0), self.win.ncols);
+        let c_hi =
+            clamp(((bbox.3 + grow) / col_m).ceil() + 2.0 - f64::from(self.win.c0), self.win.ncols);
+        let w_lo = clamp(
+            ((bbox.0 - grow) / self.cell_m).floor() - 1.0 - f64::from(self.win.w0),
+            self.win.nrows,
+        );
+        let w_hi = clamp(
+            ((bbox.2 + grow) / self.cell_m).ceil() + 2.0 - f64::from(self.win.w0),
+            self.win.nrows,
+        );
+        (c_lo, c_hi, w_lo, w_hi)
+    }
+
+    fn rasterise(&mut self, margin_m: f64) {
+        let (ncols, nrows, nlev) = (self.win.ncols, self.win.nrows, self.win.nlev);
+        let rad = circumradius_m(self.cell_m);
+        let alts: Vec<f64> = (0..nlev).map(|l| self.level_alt_m(l)).collect();
+        let zones = std::mem::take(&mut self.zones);
+        if zones.iter().any(|z| z.inclusion) {
+            self.blocked.fill(true);
+            for z in zones.iter().filter(|z| z.inclusion) {
+                let (c_lo, c_hi, w_lo, w_hi) = self.cell_range(z.bbox_m(), 0.0);
+                for cell in (w_lo..w_hi).flat_map(|w| (c_lo..c_hi).map(move |c| w * ncols + c)) {
+                    let p = self.hex_of(cell).to_ne_m(self.cell_m);
+                    if z.contains_cell(p, rad, margin_m) {
+                        for (l, &alt) in alts.iter().enumerate() {
+                            if z.applies_at(alt, self.level_m, margin_m) {
+                                self.blocked[cell * nlev + l] = false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for z in zones.iter().filter(|z| !z.inclusion) {
+            let (c_lo, c_hi, w_lo, w_hi) = self.cell_range(z.bbox_m(), rad + margin_m);
+            let levels: Vec<usize> =
+                (0..nlev).filter(|&l| z.applies_at(alts[l], self.level_m, margin_m)).collect();
+            for cell in (w_lo..w_hi).flat_map(|w| (c_lo..c_hi).map(move |c| w * ncols + c)) {
+                if z.blocks_cell(self.hex_of(cell).to_ne_m(self.cell_m), rad, margin_m) {
+                    for &l in &levels {
+                        self.blocked[cell * nlev + l] = true;
+                    }
+                }
+            }
+        }
+        self.zones = zones;
+        for w in 0..nrows {
+            for c in 0..ncols {
+                if w < BORDER || w >= nrows - BORDER || c < BORDER || c >= ncols - BORDER {
+                    let cell = w * ncols + c;
+                    self.blocked[cell * nlev..(cell + 1) * nlev].fill(true);
+                }
+            }
+        }
+    }
+
+    fn build_masks(&mut self) {
+        let (ncols, nrows, nlev) = (self.win.ncols, self.win.nrows, self.win.nlev);
+        for w in BORDER..nrows.saturating_sub(BORDER) {
+            for c in BORDER..ncols.saturating_sub(BORDER) {
+                let cell = w * ncols + c;
+                let d = self.delta[c & 1];
+                for l in 0..nlev {
+                    if self.blocked[cell * nlev + l] {
+                        continue;
+                    }
+                    let free = |h: usize| {
+                        !self.blocked[(cell as isize + d[h % HEADINGS]) as usize * nlev + l]
+                    };
+                    let mut m = 0u16;
+                    for h in 0..HEADINGS {
+                        let ok =
+                            free(h) && (!is_diagonal(h) || (free(h + HEADINGS - 1) && free(h + 1)));
+                        m |= u16::from(ok) << h;
+                    }
+                    self.masks[cell * nlev + l] = m;
+                }
+            }
+        }
+    }
+}

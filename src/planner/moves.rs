@@ -1,0 +1,161 @@
+//! The maneuver set as search moves, their integer costs and speed limits for one leg.
+//!
+//! Because every Turn must be followed by a Straight and every Pitch must lie between two
+//! Straights (paper §2), a search move is a *macro* ending in a Straight: `S`, `T(k)+S`
+//! (k = ±1, ±2, ±3 steps of 30°) or `P(±1)+S`. A state is then `(cell, level, heading)`, the
+//! last maneuver is always a Straight, and every move has a positive cost. For a CTOL the Pitch
+//! is a climbing Straight to the next cell (constant speed) and Turns need a radius of at least
+//! `HEX_CTOL_RMIN` inside one cell.
+//!
+//! Costs are integers: `COST_UNIT` per cell spacing (edge `10000`, diagonal `17321`), Pitch
+//! `round(COST_UNIT · level/cell)`, CTOL climb `⌈√(s² + P²)⌉`.
+
+use super::config::{PlannerConfig, VehicleMode};
+use super::hex::{SQRT3, step_len_cells};
+use super::speed::{Dynamics, Interval};
+
+/// Cost units per cell spacing.
+pub const COST_UNIT: f64 = 10_000.0;
+/// Move code of the start node (no parent).
+pub const START_MOVE: u8 = 15;
+/// Number of macro moves per state.
+pub const NMOVES: usize = 9;
+/// `(turn steps, level change)` of each move code 0..9.
+pub const MOVES: [(i32, i32); NMOVES] =
+    [(0, 0), (-3, 0), (-2, 0), (-1, 0), (1, 0), (2, 0), (3, 0), (0, 1), (0, -1)];
+
+/// Squared-speed interval used inside the search (m²/s², f32 for compact nodes).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sq {
+    /// Minimum speed squared.
+    pub lo2: f32,
+    /// Maximum speed squared.
+    pub hi2: f32,
+}
+
+impl Sq {
+    /// From a speed interval.
+    pub fn from_iv(iv: Interval) -> Sq {
+        Sq { lo2: (iv.lo * iv.lo) as f32, hi2: (iv.hi * iv.hi) as f32 }
+    }
+    /// Back to speeds.
+    pub fn to_iv(self) -> Interval {
+        Interval::new(f64::from(self.lo2.max(0.0)).sqrt(), f64::from(self.hi2.max(0.0)).sqrt())
+    }
+    /// Intersection (constant-speed maneuver), `None` when empty.
+    #[inline]
+    pub fn meet(self, o: Sq) -> Option<Sq> {
+        let r = Sq { lo2: self.lo2.max(o.lo2), hi2: self.hi2.min(o.hi2) };
+        (r.lo2 <= r.hi2).then_some(r)
+    }
+}
+
+/// Everything a leg's search needs about moves: costs, limits, accelerations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MoveTable {
+    /// VTOL or CTOL.
+    pub mode: VehicleMode,
+    /// Straight cost by heading parity (edge, diagonal).
+    pub cost_s: [u32; 2],
+    /// Pitch cost (VTOL) or climb-segment cost by parity (CTOL).
+    pub cost_p: [u32; 2],
+    /// Vertical cost of one level, `round(COST_UNIT · level/cell)` (for the heuristic).
+    pub cost_vert: u32,
+    /// Straight limits (squared).
+    pub lim_s: Sq,
+    /// Turn limits by |k| − 1 (30°, 60°, 90°); `None` = not allowed.
+    pub lim_t: [Option<Sq>; 3],
+    /// Pitch limits (squared).
+    pub lim_p: Sq,
+    /// 2·accel·s by parity, m²/s².
+    pub acc2s: [f32; 2],
+    /// 2·decel·s by parity, m²/s².
+    pub dec2s: [f32; 2],
+    /// The same limits as intervals (for the f64 chain).
+    pub limits: Limits,
+}
+
+/// Maneuver limits as speed intervals (m/s) and the dynamics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Limits {
+    /// Straight limits.
+    pub straight: Interval,
+    /// Turn limits by |k| − 1; `None` = not allowed.
+    pub turn: [Option<Interval>; 3],
+    /// Pitch limits.
+    pub pitch: Interval,
+    /// Acceleration limits.
+    pub dy: Dynamics,
+}
+
+/// Turn speed limit inside one cell: an arc turning by `theta` fits a cell of spacing `d` when
+/// `r ≤ d / (2 tan(θ/2))`; lateral acceleration `a_lat` gives `v ≤ √(a_lat · r)`.
+pub fn turn_radius_m(cell_m: f64, theta_rad: f64) -> f64 {
+    cell_m / (2.0 * (0.5 * theta_rad).tan())
+}
+
+impl Limits {
+    /// Limits for a leg whose Straights may go up to `straight_max_mps`.
+    pub fn for_leg(cfg: &PlannerConfig, straight_max_mps: f64) -> Limits {
+        let ctol = cfg.mode == VehicleMode::Ctol;
+        let lo = if ctol { cfg.ctol_min_mps } else { 0.0 };
+        let hi = straight_max_mps.min(cfg.straight_max_mps).max(lo);
+        let turn = std::array::from_fn(|i| {
+            let r = turn_radius_m(cfg.cell_m, (30.0 * (i + 1) as f64).to_radians());
+            let v = (cfg.lat_accel_mps2 * r).sqrt().min(cfg.turn_max_mps).min(hi);
+            let fits = !ctol || r >= cfg.ctol_rmin_m;
+            (fits && v >= lo).then_some(Interval::new(lo, v))
+        });
+        let pitch = if ctol {
+            Interval::new(lo, hi)
+        } else {
+            Interval::new(0.0, cfg.pitch_max_mps.min(hi))
+        };
+        let dy = Dynamics { accel_mps2: cfg.accel_mps2, decel_mps2: cfg.decel_mps2 };
+        Limits { straight: Interval::new(lo, hi), turn, pitch, dy }
+    }
+}
+
+impl MoveTable {
+    /// The table for `limits` with the lattice geometry of `cfg`.
+    pub fn new(cfg: &PlannerConfig, limits: Limits) -> MoveTable {
+        let e = COST_UNIT.round() as u32;
+        let d = (COST_UNIT * SQRT3).round() as u32;
+        let p = (COST_UNIT * cfg.level_m / cfg.cell_m).round().max(1.0);
+        let cost_p = match cfg.mode {
+            VehicleMode::Vtol => [p as u32; 2],
+            VehicleMode::Ctol => {
+                let c = |s: u32| (f64::from(s).powi(2) + p * p).sqrt().ceil() as u32;
+                [c(e), c(d)]
+            }
+        };
+        let two_s = |par: usize, a: f64| (2.0 * a * step_len_cells(par) * cfg.cell_m) as f32;
+        MoveTable {
+            mode: cfg.mode,
+            cost_s: [e, d],
+            cost_p,
+            cost_vert: p as u32,
+            lim_s: Sq::from_iv(limits.straight),
+            lim_t: limits.turn.map(|t| t.map(Sq::from_iv)),
+            lim_p: Sq::from_iv(limits.pitch),
+            acc2s: [two_s(0, limits.dy.accel_mps2), two_s(1, limits.dy.accel_mps2)],
+            dec2s: [two_s(0, limits.dy.decel_mps2), two_s(1, limits.dy.decel_mps2)],
+            limits,
+        }
+    }
+
+    /// Algorithm 1 for a Straight of parity `par`, in squared speeds.
+    #[inline]
+    pub fn straight(&self, iv: Sq, par: usize) -> Option<Sq> {
+        let r = Sq {
+            lo2: self.lim_s.lo2.max(iv.lo2 - self.dec2s[par]),
+            hi2: self.lim_s.hi2.min(iv.hi2 + self.acc2s[par]),
+        };
+        (r.lo2 <= r.hi2).then_some(r)
+    }
+
+    /// The largest cost of one move.
+    pub fn max_move_cost(&self) -> u32 {
+        self.cost_s[1] + self.cost_p[1].max(self.cost_p[0])
+    }
+}

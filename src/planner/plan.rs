@@ -1,0 +1,175 @@
+//! The plan: points with maneuver, speed interval, chosen speed and time; built from the legs'
+//! search paths. Time stamps follow from one constant acceleration per Straight
+//! (`t = 2s / (v₀ + v₁)`; a Straight that starts and ends at rest uses the accelerate/decelerate
+//! triangle), zero time for a Turn in place, and `level / max(v, HEX_VZ)` for a VTOL Pitch.
+
+use super::hex::{Hex, heading_deg};
+use super::speed::{Dynamics, Interval, Step, StepKind};
+use crate::geo::GeoPoint;
+
+/// The maneuver that leads to a plan point.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Maneuver {
+    /// The first point.
+    Start,
+    /// Vertical takeoff from the ground to the first level (outside the honeycomb).
+    Takeoff,
+    /// A Straight to the next cell.
+    Straight,
+    /// A Turn (VTOL in place; CTOL inside the cell).
+    Turn,
+    /// A Pitch to the next flight level.
+    Pitch,
+    /// Vertical descent to the ground (outside the honeycomb).
+    Land,
+}
+
+impl Maneuver {
+    /// The lower-case name used in `plan.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Maneuver::Start => "start",
+            Maneuver::Takeoff => "takeoff",
+            Maneuver::Straight => "straight",
+            Maneuver::Turn => "turn",
+            Maneuver::Pitch => "pitch",
+            Maneuver::Land => "land",
+        }
+    }
+}
+
+/// One plan point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanPoint {
+    /// Local NED position relative to home, m.
+    pub ned_m: [f64; 3],
+    /// WGS84 position (altitude AMSL).
+    pub geo: GeoPoint,
+    /// Altitude above home, m.
+    pub alt_rel_m: f64,
+    /// The cell.
+    pub hex: Hex,
+    /// Flight level index (level · HEX_LEVEL_M = altitude above home); takeoff/land points
+    /// carry the level they leave or reach.
+    pub level: i32,
+    /// Heading index 0..12 (30° steps).
+    pub heading: usize,
+    /// Heading, degrees clockwise from north.
+    pub heading_deg: f64,
+    /// The maneuver that reaches this point.
+    pub maneuver: Maneuver,
+    /// Feasible speed interval here, m/s.
+    pub speed_min_mps: f64,
+    /// Feasible speed interval here, m/s.
+    pub speed_max_mps: f64,
+    /// Chosen (maximal feasible) speed, m/s.
+    pub speed_mps: f64,
+    /// Time since the plan start, s.
+    pub t_s: f64,
+    /// The leg (0-based) this point ends; the start point belongs to leg 0.
+    pub leg: usize,
+}
+
+/// Per-leg summary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegInfo {
+    /// Index of the leg's goal point in `points`.
+    pub goal_point: usize,
+    /// Expanded states.
+    pub expansions: u32,
+    /// Path length of the leg, m.
+    pub length_m: f64,
+    /// The mission item the leg flies to, if planned from items.
+    pub item_seq: Option<u16>,
+}
+
+/// A planned mission.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    /// Points in flight order.
+    pub points: Vec<PlanPoint>,
+    /// Legs in order.
+    pub legs: Vec<LegInfo>,
+    /// Total path length (horizontal and vertical), m.
+    pub length_m: f64,
+    /// Total duration, s.
+    pub duration_s: f64,
+    /// Total expanded states.
+    pub expansions: u64,
+    /// Acceleration limits used, m/s².
+    pub dynamics: Dynamics,
+    /// Cell spacing, m.
+    pub cell_m: f64,
+    /// Level height, m.
+    pub level_m: f64,
+}
+
+/// A chain point before speeds are chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainPoint {
+    /// The cell.
+    pub hex: Hex,
+    /// Global level index.
+    pub level: i32,
+    /// Heading index.
+    pub heading: usize,
+    /// The maneuver and its limits.
+    pub step: Step,
+    /// Interval stored by the search (faithful mode) or forward interval.
+    pub search_iv: Interval,
+    /// Target interval at this point (leg goals), if any.
+    pub target: Option<Interval>,
+    /// Leg index.
+    pub leg: usize,
+    /// Geometric length of the maneuver (Pitch: vertical or climbing length), m.
+    pub len_m: f64,
+}
+
+/// Speed interval and chosen speed per point: exact (forward with targets, backward, maxima).
+///
+/// # Errors
+/// The index of the first point whose interval is empty.
+pub fn exact_profile(
+    start: Interval,
+    chain: &[ChainPoint],
+    dy: Dynamics,
+) -> Result<Vec<Interval>, usize> {
+    let steps: Vec<Step> = chain.iter().map(|c| c.step).collect();
+    let mut iv = Vec::with_capacity(chain.len());
+    let mut prev = start;
+    for (i, c) in chain.iter().enumerate() {
+        let mut cur = if i == 0 {
+            start.intersect(c.step.lim)
+        } else {
+            super::speed::alg1(prev, &c.step, dy)
+        }
+        .ok_or(i)?;
+        if let Some(t) = c.target {
+            cur = cur.intersect(t).ok_or(i)?;
+        }
+        iv.push(cur);
+        prev = cur;
+    }
+    super::speed::backward(&mut iv, &steps, dy)?;
+    Ok(iv)
+}
+
+/// Duration of maneuver `step` from speed `v0` to `v1`, s.
+pub fn segment_time_s(step: &Step, len_m: f64, v0: f64, v1: f64, dy: Dynamics, vz_mps: f64) -> f64 {
+    match step.kind {
+        StepKind::Start | StepKind::Turn => 0.0,
+        StepKind::Pitch => len_m / v1.max(vz_mps),
+        StepKind::Straight if v0 + v1 > 1e-9 => 2.0 * len_m / (v0 + v1),
+        StepKind::Straight => {
+            let (a, d) = (dy.accel_mps2, dy.decel_mps2);
+            let peak = (2.0 * len_m * a * d / (a + d)).sqrt();
+            peak / a + peak / d
+        }
+    }
+}
+
+/// Heading in degrees for the plan output.
+pub fn point_heading_deg(h: usize) -> f64 {
+    heading_deg(h)
+}
