@@ -1,1 +1,34 @@
-//! dynamics (under construction).
+//! 6-DOF helicopter dynamics: the paper's lift model (§3) on a rigid body with an inertia tensor.
+//!
+//! Frames and units (everywhere in this module):
+//! * world frame **NED** (north, east, down) relative to home, metres, m/s, m/s²;
+//! * body frame **FRD** (forward, right, down), body rates in rad/s;
+//! * attitude: unit quaternion rotating FRD vectors into NED (`v_ned = q * v_frd`);
+//! * the tracked point `pos_ned_m` is the landing-gear contact point (0 m above ground when
+//!   resting); rotation is about that point (the CG offset is neglected, see docs/dynamics.md).
+//!
+//! Pipeline of one [`HeliModel::step`]: actuators → rotor spool → wrench (lift, cyclic, tail,
+//! torque reaction, drag, gravity) → semi-implicit Euler → quaternion renormalisation → ground
+//! contact. Disturbances (wind, sensor noise, actuator bias/delay) live in [`disturbance`] and are
+//! applied by the closed-loop simulator around the model, never inside it.
+
+pub mod aero;
+pub mod airframe;
+pub mod disturbance;
+pub mod forces;
+pub mod ground;
+pub mod integrator;
+pub mod model;
+pub(crate) mod param_lookup;
+pub mod rng;
+pub mod sim_config;
+pub mod state;
+
+pub use airframe::Airframe;
+pub use disturbance::Disturbances;
+pub use model::HeliModel;
+pub use sim_config::SimConfig;
+pub use state::{Actuators, RigidBodyState};
+
+/// Standard gravity, m/s² (ISO 80000-3 / CGPM 1901 conventional value).
+pub const GRAVITY_MPS2: f64 = 9.80665;

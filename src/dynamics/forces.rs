@@ -1,0 +1,77 @@
+//! Forces and moments on the airframe for given actuators, rotor speed and wind.
+//!
+//! Implemented equations (see docs/dynamics.md §2 for derivations and deviations):
+//! * main-rotor lift `T = ½ρ(s·v)²S·C_L(η + w/(s·v))` along body −z, with `s` the rotor speed
+//!   fraction, `v` the r.m.s. blade speed and `w` the body-z air speed (inflow damping);
+//! * cyclic moments `M_x = 2·L_r(σx)·r/2`, `M_y = 2·L_r(σy)·r/2`, `L_r` on half the blade area;
+//! * tail moment `M_z = L_t(τ)·l` and the main-rotor torque reaction `+Q(T)` on body z;
+//! * rotor rate damping `−s·I·ω/τ_d`; body-axis quadratic drag and a linear H-force term;
+//! * gravity `m·g` along NED down.
+
+use super::GRAVITY_MPS2;
+use super::airframe::Airframe;
+use super::state::{Actuators, RigidBodyState};
+use nalgebra::Vector3;
+
+/// Largest inflow angle correction, rad (keeps the small-angle inflow model bounded).
+const MAX_INFLOW_RAD: f64 = 0.3;
+
+/// The total load on the airframe at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wrench {
+    /// Total force including gravity, NED, N.
+    pub force_ned_n: Vector3<f64>,
+    /// Total moment about the body axes, FRD, N·m.
+    pub moment_frd_nm: Vector3<f64>,
+    /// Main-rotor thrust magnitude (positive lifts), N.
+    pub thrust_n: f64,
+}
+
+/// Computes the [`Wrench`] for `state` under actuators `act` (already clamped), rotor speed
+/// fraction `speed_frac` (0..1 of nominal) and wind `wind_ned_mps`.
+#[inline]
+pub fn wrench(
+    af: &Airframe,
+    state: &RigidBodyState,
+    act: &Actuators,
+    speed_frac: f64,
+    wind_ned_mps: &Vector3<f64>,
+) -> Wrench {
+    let q = &state.att_frd_to_ned;
+    let air_ned = state.vel_ned_mps - wind_ned_mps;
+    let air_frd = q.inverse_transform_vector(&air_ned);
+    let s2 = speed_frac * speed_frac;
+    let curve = &af.lift_curve;
+
+    let blade_speed = (af.main_blade_speed_mps() * speed_frac).max(1e-6);
+    let inflow_rad = (air_frd.z / blade_speed).clamp(-MAX_INFLOW_RAD, MAX_INFLOW_RAD);
+    let eta = af.collective_angle_rad(act.collective) + inflow_rad;
+    let thrust_n = af.main_lift_per_cl_n() * s2 * curve.coefficient(eta);
+
+    let cyc = af.cyclic_moment_per_cl_nm() * s2;
+    let sigma_x = act.cyclic_roll * af.cyclic_max_rad;
+    let sigma_y = act.cyclic_pitch * af.cyclic_max_rad;
+    let tail_nm = af.tail_moment_per_cl_nm() * s2 * curve.coefficient(act.tail * af.tail_max_rad);
+    let reaction_nm = af.main_torque_nm(thrust_n, speed_frac);
+    let i = &af.inertia_kgm2;
+    let w = &state.rate_frd_radps;
+    let damp = speed_frac / af.rate_damping_s.max(1e-3);
+    let moment_frd_nm = Vector3::new(
+        cyc * curve.coefficient(sigma_x) - damp * i[0] * w.x,
+        cyc * curve.coefficient(sigma_y) - damp * i[1] * w.y,
+        tail_nm + reaction_nm - damp * i[2] * w.z,
+    );
+
+    let half_rho = 0.5 * af.air_density_kgpm3;
+    let a = &af.drag_area_m2;
+    let drag_frd = Vector3::new(
+        -half_rho * a[0] * air_frd.x.abs() * air_frd.x,
+        -half_rho * a[1] * air_frd.y.abs() * air_frd.y,
+        -half_rho * a[2] * air_frd.z.abs() * air_frd.z,
+    );
+    let body_force = drag_frd + Vector3::new(0.0, 0.0, -thrust_n);
+    let force_ned_n = q.transform_vector(&body_force)
+        - air_ned * (af.mass_kg * af.linear_drag_per_s)
+        + Vector3::new(0.0, 0.0, af.mass_kg * GRAVITY_MPS2);
+    Wrench { force_ned_n, moment_frd_nm, thrust_n }
+}
