@@ -1,1 +1,37 @@
-//! guidance (under construction).
+//! Guidance: turns a [`Command`] (hold, climb, follow a time-parameterised path, land) into
+//! controller setpoints, and [`HeliSim`], the closed-loop simulated helicopter (model +
+//! disturbances + controllers + guidance) stepped at a fixed physics rate.
+
+pub mod command;
+pub mod follower;
+pub mod path;
+pub mod vehicle_sim;
+
+pub use command::Command;
+pub use follower::{PathFollower, PathStatus};
+pub use path::{RefPath, RefPoint};
+pub use vehicle_sim::{GuidanceProgress, HeliSim, SimError};
+
+/// Why a reference path was rejected.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum GuidanceError {
+    /// No points.
+    #[error("reference path rejected: it has no points; give at least one point")]
+    EmptyPath,
+    /// A point has a non-finite field or a negative speed.
+    #[error("reference path rejected: point {index} has a non-finite value or a negative speed")]
+    BadPoint {
+        /// Index of the point.
+        index: usize,
+    },
+    /// Time stamps decrease.
+    #[error(
+        "reference path rejected: point {index} has time {t_s} s, earlier than the point before it; time stamps must not decrease"
+    )]
+    TimeGoesBack {
+        /// Index of the point.
+        index: usize,
+        /// Its time stamp, s.
+        t_s: f64,
+    },
+}

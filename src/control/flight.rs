@@ -1,0 +1,203 @@
+//! The flight controller: two attitude stabilisers and four movement PIDs (paper §3.1–3.2),
+//! feeding the mixer.
+//!
+//! How the stabiliser and velocity outputs combine on the cyclic (the paper leaves it open):
+//! **in cascade**. The vx/vy velocity PIDs output a horizontal acceleration, which becomes the
+//! stabilisers' roll/pitch *setpoint* (`θ_ref = −atan(a_fwd/g)`, `φ_ref = atan(a_right/g)`,
+//! each clamped to ±tilt_max); the stabilisers then drive the cyclic. With no velocity demand
+//! the setpoint is 0 and the stabilisers hold the model level, as in the paper. A parallel sum
+//! (cyclic = stabiliser + velocity PID) was rejected: the stabiliser's integral would fight the
+//! steady tilt needed against drag.
+
+use super::ControlError;
+use super::gains::Gains;
+use super::mixer;
+use super::pid::{Pid, PidOutput};
+use crate::dynamics::{Actuators, Airframe, GRAVITY_MPS2, RigidBodyState};
+use nalgebra::{Vector2, Vector3};
+
+/// What the movement controllers should achieve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Setpoint {
+    /// Altitude reference, m above home (= −NED down).
+    pub alt_ref_m: f64,
+    /// Climb-rate reference (feed-forward for the height D term), m/s, positive up.
+    pub climb_ref_mps: f64,
+    /// Horizontal velocity target (north, east), m/s.
+    pub vel_ref_ne_mps: Vector2<f64>,
+    /// Heading target, rad (0 = north, positive east).
+    pub yaw_ref_rad: f64,
+}
+
+/// The terms of every loop in the last update (debug telemetry, tests).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ControlTerms {
+    /// Height loop (output: vertical acceleration, m/s²).
+    pub height: PidOutput,
+    /// North velocity loop (output: m/s²).
+    pub vel_north: PidOutput,
+    /// East velocity loop (output: m/s²).
+    pub vel_east: PidOutput,
+    /// Roll stabiliser (output: rad/s²).
+    pub roll: PidOutput,
+    /// Pitch stabiliser (output: rad/s²).
+    pub pitch: PidOutput,
+    /// Yaw loop (output: rad/s²).
+    pub yaw: PidOutput,
+    /// Roll setpoint from the velocity loop, rad.
+    pub roll_ref_rad: f64,
+    /// Pitch setpoint from the velocity loop, rad.
+    pub pitch_ref_rad: f64,
+}
+
+/// The six PIDs and the mixer for one airframe.
+#[derive(Debug, Clone)]
+pub struct FlightController {
+    airframe: Airframe,
+    gains: Gains,
+    height: Pid,
+    vel_north: Pid,
+    vel_east: Pid,
+    roll: Pid,
+    pitch: Pid,
+    yaw: Pid,
+    terms: ControlTerms,
+}
+
+/// Angle `a` wrapped to (−π, π], rad.
+#[inline]
+pub fn wrap_angle_rad(a: f64) -> f64 {
+    let w = (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if w <= -std::f64::consts::PI { w + std::f64::consts::TAU } else { w }
+}
+
+impl FlightController {
+    /// Controllers with zero memory for `airframe` and `gains`.
+    pub fn new(airframe: Airframe, gains: Gains) -> Self {
+        Self {
+            airframe,
+            gains,
+            height: Pid::new(gains.height),
+            vel_north: Pid::new(gains.velocity),
+            vel_east: Pid::new(gains.velocity),
+            roll: Pid::new(gains.attitude),
+            pitch: Pid::new(gains.attitude),
+            yaw: Pid::new(gains.yaw),
+            terms: ControlTerms::default(),
+        }
+    }
+
+    /// Clears every integral and derivative memory.
+    pub fn reset(&mut self) {
+        for p in [
+            &mut self.height,
+            &mut self.vel_north,
+            &mut self.vel_east,
+            &mut self.roll,
+            &mut self.pitch,
+            &mut self.yaw,
+        ] {
+            p.reset();
+        }
+    }
+
+    /// The gains in use.
+    pub fn gains(&self) -> &Gains {
+        &self.gains
+    }
+
+    /// The loop terms of the last update.
+    pub fn terms(&self) -> &ControlTerms {
+        &self.terms
+    }
+
+    /// One control step of `dt_s` from the sensed state. Integrators are frozen while
+    /// `on_ground`. Fails (without changing memory) on a non-finite state or setpoint.
+    pub fn update(
+        &mut self,
+        sp: &Setpoint,
+        sensed: &RigidBodyState,
+        speed_frac: f64,
+        on_ground: bool,
+        dt_s: f64,
+    ) -> Result<Actuators, ControlError> {
+        if !sensed.is_finite() {
+            return Err(ControlError::NonFiniteState);
+        }
+        if ![
+            sp.alt_ref_m,
+            sp.climb_ref_mps,
+            sp.vel_ref_ne_mps.x,
+            sp.vel_ref_ne_mps.y,
+            sp.yaw_ref_rad,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+        {
+            return Err(ControlError::NonFiniteSetpoint);
+        }
+        let (roll, pitch, yaw) = sensed.euler_rad();
+        let rate = sensed.rate_frd_radps;
+        let vel = sensed.vel_ned_mps;
+        let freeze = on_ground;
+
+        let alt = -sensed.pos_ned_m.z;
+        let h = self.height.update_with_rate(
+            sp.alt_ref_m - alt,
+            -vel.z,
+            sp.climb_ref_mps,
+            dt_s,
+            freeze,
+        );
+        let accel_ne = self.velocity_accel(sp, &vel, dt_s, freeze);
+        let (roll_ref, pitch_ref) = self.tilt_for(accel_ne, yaw);
+        let r = self.roll.update_with_rate(roll_ref - roll, rate.x, 0.0, dt_s, freeze);
+        let p = self.pitch.update_with_rate(pitch_ref - pitch, rate.y, 0.0, dt_s, freeze);
+        let y_err = wrap_angle_rad(sp.yaw_ref_rad - yaw);
+        let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
+
+        let af = &self.airframe;
+        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
+        let tilt_cos = roll.cos() * pitch.cos();
+        let (collective, thrust_n) = mixer::collective(af, h.output, tilt_cos, speed_frac, body_w);
+        let alpha = Vector3::new(r.output, p.output, y.output);
+        let (cr, cp, ct) = mixer::moments(af, &alpha, &rate, speed_frac, thrust_n);
+        self.terms.height = h;
+        self.terms.roll = r;
+        self.terms.pitch = p;
+        self.terms.yaw = y;
+        self.terms.roll_ref_rad = roll_ref;
+        self.terms.pitch_ref_rad = pitch_ref;
+        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
+            .clamped())
+    }
+
+    /// Velocity PIDs plus a drag feed-forward at the reference velocity, NED m/s².
+    fn velocity_accel(
+        &mut self,
+        sp: &Setpoint,
+        vel: &Vector3<f64>,
+        dt_s: f64,
+        freeze: bool,
+    ) -> Vector2<f64> {
+        let n = self.vel_north.update(sp.vel_ref_ne_mps.x, vel.x, dt_s, freeze);
+        let e = self.vel_east.update(sp.vel_ref_ne_mps.y, vel.y, dt_s, freeze);
+        self.terms.vel_north = n;
+        self.terms.vel_east = e;
+        let af = &self.airframe;
+        let v = sp.vel_ref_ne_mps;
+        let quad = 0.5 * af.air_density_kgpm3 * af.drag_area_m2[0] * v.norm() / af.mass_kg;
+        Vector2::new(n.output, e.output) + v * (af.linear_drag_per_s + quad)
+    }
+
+    /// Roll and pitch setpoints (rad) that produce horizontal acceleration `accel_ne` at `yaw`.
+    fn tilt_for(&self, accel_ne: Vector2<f64>, yaw: f64) -> (f64, f64) {
+        let (s, c) = yaw.sin_cos();
+        let fwd = c * accel_ne.x + s * accel_ne.y;
+        let right = -s * accel_ne.x + c * accel_ne.y;
+        let lim = self.gains.tilt_max_rad;
+        let pitch = (-fwd / GRAVITY_MPS2).atan().clamp(-lim, lim);
+        let roll = (right * pitch.cos() / GRAVITY_MPS2).atan().clamp(-lim, lim);
+        (roll, pitch)
+    }
+}

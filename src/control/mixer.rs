@@ -1,0 +1,65 @@
+//! Control allocation: turns commanded accelerations into actuator fractions by inverting the
+//! model's lift and moment equations for the known airframe (dynamic inversion).
+//!
+//! * collective: `T = m(g + a_up)/(cosφ·cosθ)` → `C_L = T/(½ρ(sv)²S)` → η on the rising branch,
+//!   plus the estimated inflow angle;
+//! * cyclic: `M = I·α + s·I·ω/τ_d + (ω × Iω)` → `σ = M/(k_a·½ρ(sv)²S·r/2)`;
+//! * tail: `M_z = I_z·α_z + s·I_z·r/τ_d − Q(T)` → `τ = M_z/(k_a·½ρ(sv_t)²S_t·l)`.
+
+use crate::dynamics::{Airframe, GRAVITY_MPS2};
+use nalgebra::Vector3;
+
+/// Smallest cos(roll)·cos(pitch) used to tilt-compensate the thrust.
+const MIN_TILT_COS: f64 = 0.5;
+/// Smallest rotor speed fraction used in the inversions (avoids dividing by zero at spool-up).
+const MIN_SPEED_FRAC: f64 = 0.05;
+
+/// Collective fraction (unclamped) for vertical acceleration `accel_up_mps2` at the attitude
+/// with `tilt_cos` = cos φ·cos θ, rotor speed fraction `speed_frac` and body-z air speed
+/// `body_w_mps` (positive down through the disk). Also returns the commanded thrust, N.
+#[inline]
+pub fn collective(
+    af: &Airframe,
+    accel_up_mps2: f64,
+    tilt_cos: f64,
+    speed_frac: f64,
+    body_w_mps: f64,
+) -> (f64, f64) {
+    let s = speed_frac.max(MIN_SPEED_FRAC);
+    let thrust_n =
+        (af.mass_kg * (GRAVITY_MPS2 + accel_up_mps2) / tilt_cos.max(MIN_TILT_COS)).max(0.0);
+    let cl = thrust_n / (af.main_lift_per_cl_n() * s * s);
+    let inflow = body_w_mps / (af.main_blade_speed_mps() * s);
+    let eta = af.lift_curve.angle_for(cl) - inflow;
+    (af.collective_for_angle(eta), thrust_n)
+}
+
+/// Cyclic (roll, pitch) and tail fractions (unclamped) for body angular acceleration
+/// `alpha_frd` at body rates `rate_frd`, rotor speed `speed_frac` and thrust `thrust_n`.
+#[inline]
+pub fn moments(
+    af: &Airframe,
+    alpha_frd: &Vector3<f64>,
+    rate_frd: &Vector3<f64>,
+    speed_frac: f64,
+    thrust_n: f64,
+) -> (f64, f64, f64) {
+    let s = speed_frac.max(MIN_SPEED_FRAC);
+    let i = &af.inertia_kgm2;
+    let damp = speed_frac / af.rate_damping_s.max(1e-3);
+    let w = rate_frd;
+    let iw = Vector3::new(i[0] * w.x, i[1] * w.y, i[2] * w.z);
+    let gyro = w.cross(&iw);
+    let mx = i[0] * alpha_frd.x + damp * i[0] * w.x + gyro.x;
+    let my = i[1] * alpha_frd.y + damp * i[1] * w.y + gyro.y;
+    let mz =
+        i[2] * alpha_frd.z + damp * i[2] * w.z + gyro.z - af.main_torque_nm(thrust_n, speed_frac);
+    let curve = &af.lift_curve;
+    let cyc = af.cyclic_moment_per_cl_nm() * s * s;
+    let tail = af.tail_moment_per_cl_nm() * s * s;
+    (
+        curve.angle_for(mx / cyc) / af.cyclic_max_rad,
+        curve.angle_for(my / cyc) / af.cyclic_max_rad,
+        curve.angle_for(mz / tail) / af.tail_max_rad,
+    )
+}

@@ -1,0 +1,55 @@
+//! What the vehicle runtime asks of the closed-loop helicopter.
+
+use super::path::RefPath;
+use crate::time::SimTime;
+use nalgebra::Vector3;
+
+/// A high-level command, re-sent by the caller every step (the simulator keeps the memory).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Command<'a> {
+    /// Disarmed: engine off, rotor spools down, all controls neutral.
+    MotorsOff,
+    /// Armed on the ground: rotor at nominal speed, collective at zero lift (η = 0).
+    Idle,
+    /// Hold a position (NED, m; the altitude is part of it) and heading (rad).
+    HoldPosition {
+        /// Position to hold, NED relative to home, m.
+        pos_ned_m: Vector3<f64>,
+        /// Heading, rad (0 = north, positive east).
+        yaw_rad: f64,
+    },
+    /// Climb (or descend) to a position at the bounded climb rate, keeping the heading; takes
+    /// off when on the ground.
+    ClimbTo {
+        /// Target position, NED relative to home, m.
+        pos_ned_m: Vector3<f64>,
+    },
+    /// Follow a reference path whose time 0 (the first point's `t_s`) is sim time `start`.
+    FollowPath {
+        /// The path.
+        path: &'a RefPath,
+        /// Sim time at which the path's first time stamp applies.
+        start: SimTime,
+    },
+    /// Descend at a bounded rate over (north, east) until ground contact, then idle.
+    Land {
+        /// North of the landing point, m.
+        north_m: f64,
+        /// East of the landing point, m.
+        east_m: f64,
+    },
+}
+
+impl Command<'_> {
+    /// A key that changes whenever the follower's memory must restart.
+    pub(crate) fn mode_key(&self) -> (u8, u64, usize) {
+        match self {
+            Command::MotorsOff => (0, 0, 0),
+            Command::Idle => (1, 0, 0),
+            Command::HoldPosition { .. } => (2, 0, 0),
+            Command::ClimbTo { .. } => (3, 0, 0),
+            Command::FollowPath { path, start } => (4, start.as_micros(), path.len()),
+            Command::Land { .. } => (5, 0, 0),
+        }
+    }
+}
