@@ -32,6 +32,8 @@ pub struct GuidanceGains {
     pub schedule_p_per_s: f64,
     /// Largest schedule correction as a fraction of the planned speed.
     pub schedule_frac: f64,
+    /// Smallest along-track speed while a path point lies ahead, m/s.
+    pub creep_mps: f64,
     /// Landing descent rate, m/s.
     pub land_mps: f64,
     /// Landing descent rate in the last `land_slow_m` above ground, m/s.
@@ -119,6 +121,7 @@ impl Gains {
                 corner_m: v("HCTL_CORNER_M", 2.0),
                 schedule_p_per_s: v("HCTL_SCHED_P", 0.2),
                 schedule_frac: v("HCTL_SCHED_MAX", 0.2),
+                creep_mps: v("HCTL_CREEP_V", 1.0),
                 land_mps: v("HCTL_LAND_V", 1.5),
                 land_slow_mps: v("HCTL_LAND_V_SLOW", 0.5),
                 land_slow_m: v("HCTL_LAND_SLOW_H", 5.0),

@@ -2,10 +2,12 @@
 //! altitude and heading, speed scheduling, and acceptance-distance waypoint switching.
 //!
 //! For the current segment a→b (b is the *target* point):
-//! * `u` = horizontal projection of the vehicle onto a→b (clamped to [0, 1]); the closest path
-//!   point is `c = a + u·(b − a)`; the cross-track error is `|p − c|` (3D);
+//! * `u` = horizontal projection of the vehicle onto a→b; the foot `c = a + min(u, 1)·(b − a)`
+//!   lies on the segment's line (extended backwards, since switching happens up to one
+//!   acceptance radius before a); the cross-track error is `|p − c|` (3D);
 //! * along-track speed = planned speed interpolated at `u`, corrected towards the schedule
-//!   (`k_s·(s_plan(t) − s)`, at most ±`schedule_frac` of it), and capped by braking to the
+//!   (`k_s·(s_plan(t) − s)`, at most ±`schedule_frac` of it), raised to at least the creep
+//!   speed (so a leg starting from a planned stop gets going), and capped by braking to the
 //!   speed allowed at b: `√(v_b² + 2·a_brake·d_to_go)` with
 //!   `v_b = min(planned v_b, √(a_corner·d_corner/(1 − cos θ)))` for a turn of θ at b;
 //! * horizontal velocity target = along-track speed along a→b + `k_xt·(c − p)`;
@@ -133,9 +135,12 @@ impl PathFollower {
         }
         let dir = d.xy() / len_h;
         let rel = (pos - a.pos_ned_m).xy();
-        let u = (rel.dot(&dir) / len_h).clamp(0.0, 1.0);
-        let closest = a.pos_ned_m + d * u;
-        self.status.cross_track_m = (closest - pos).norm();
+        let u_line = rel.dot(&dir) / len_h;
+        let u = u_line.clamp(0.0, 1.0);
+        // Perpendicular foot on the segment's line (extended backwards, not beyond b): the
+        // cross-track error and the lateral correction have no along-track component.
+        let foot = a.pos_ned_m + d * u_line.min(1.0);
+        self.status.cross_track_m = (foot - pos).norm();
 
         let planned = a.speed_mps + u * (b.speed_mps - a.speed_mps);
         let s_vehicle = path.cum_len_m(bi - 1) + u * (path.cum_len_m(bi) - path.cum_len_m(bi - 1));
@@ -145,8 +150,8 @@ impl PathFollower {
         let v_b = corner_speed(path, bi, &dir, g).min(b.speed_mps);
         let to_go = (1.0 - u) * len_h;
         let brake = (v_b * v_b + 2.0 * g.brake_mps2 * to_go).sqrt();
-        let along = (planned + sched).clamp(0.0, brake);
-        let lateral = (closest - pos).xy() * g.cross_track_p_per_s;
+        let along = (planned + sched).max(g.creep_mps).min(brake);
+        let lateral = (foot - pos).xy() * g.cross_track_p_per_s;
         let vel = dir * along + lateral;
 
         let u_ahead = (u + along * g.look_ahead_s / len_h).min(1.0);

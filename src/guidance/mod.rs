@@ -5,11 +5,13 @@
 pub mod command;
 pub mod follower;
 pub mod path;
+pub mod profile;
 pub mod vehicle_sim;
 
 pub use command::Command;
 pub use follower::{PathFollower, PathStatus};
 pub use path::{RefPath, RefPoint};
+pub use profile::{ProfileSpec, trapezoid_path};
 pub use vehicle_sim::{GuidanceProgress, HeliSim, SimError};
 
 /// Why a reference path was rejected.
