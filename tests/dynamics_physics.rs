@@ -19,7 +19,8 @@ fn no_drag(mut af: Airframe) -> Airframe {
 /// Open-loop actuators giving thrust = weight and zero net yaw moment at nominal rpm in hover.
 fn hover_trim(af: &Airframe) -> Actuators {
     let cl = af.weight_n() / af.main_lift_per_cl_n();
-    let eta = af.lift_curve.angle_for(cl);
+    let eta = af.lift_curve.angle_for(cl)
+        + af.induced_velocity_mps(af.weight_n()) / af.main_blade_speed_mps();
     let q_nm = af.main_torque_nm(af.weight_n(), 1.0);
     let tail_cl = -q_nm / af.tail_moment_per_cl_nm();
     Actuators {

@@ -2,7 +2,7 @@
 //! model's lift and moment equations for the known airframe (dynamic inversion).
 //!
 //! * collective: `T = m(g + a_up)/(cosφ·cosθ)` → `C_L = T/(½ρ(sv)²S)` → η on the rising branch,
-//!   plus the estimated inflow angle;
+//!   plus the inflow angle `(v_i(T) − w)/(s·v)` (induced velocity and body-z speed);
 //! * cyclic: `M = I·α + s·I·ω/τ_d + (ω × Iω)` → `σ = M/(k_a·½ρ(sv)²S·r/2)`;
 //! * tail: `M_z = I_z·α_z + s·I_z·r/τ_d − Q(T)` → `τ = M_z/(k_a·½ρ(sv_t)²S_t·l)`.
 
@@ -29,7 +29,7 @@ pub fn collective(
     let thrust_n =
         (af.mass_kg * (GRAVITY_MPS2 + accel_up_mps2) / tilt_cos.max(MIN_TILT_COS)).max(0.0);
     let cl = thrust_n / (af.main_lift_per_cl_n() * s * s);
-    let inflow = body_w_mps / (af.main_blade_speed_mps() * s);
+    let inflow = (body_w_mps - af.induced_velocity_mps(thrust_n)) / (af.main_blade_speed_mps() * s);
     let eta = af.lift_curve.angle_for(cl) - inflow;
     (af.collective_for_angle(eta), thrust_n)
 }

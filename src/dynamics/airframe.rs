@@ -71,8 +71,8 @@ impl Default for Airframe {
                 stall_rad: 14f64.to_radians(),
                 drop_per_rad: 2.0,
             },
-            collective_min_rad: (-2f64).to_radians(),
-            collective_max_rad: 6f64.to_radians(),
+            collective_min_rad: (-3f64).to_radians(),
+            collective_max_rad: 12f64.to_radians(),
             cyclic_max_rad: 4f64.to_radians(),
             profile_drag_cd0: 0.01,
             induced_factor: 1.15,
@@ -200,7 +200,7 @@ impl Airframe {
         let area = self.main_disk_area_m2();
         let rho = self.air_density_kgpm3;
         let t = thrust_n.max(0.0);
-        let induced_w = self.induced_factor * t * (t / (2.0 * rho * area)).sqrt();
+        let induced_w = self.induced_factor * t * self.induced_velocity_mps(t);
         let tip = self.main_tip_speed_mps * speed_frac;
         let profile_w =
             rho * area * tip * tip * tip * self.main_solidity * self.profile_drag_cd0 / 8.0;
@@ -215,6 +215,11 @@ impl Airframe {
     /// Collective fraction giving blade attack angle `eta_rad` (unclamped).
     pub fn collective_for_angle(&self, eta_rad: f64) -> f64 {
         (eta_rad - self.collective_min_rad) / (self.collective_max_rad - self.collective_min_rad)
+    }
+
+    /// Momentum-theory induced velocity through the disk at thrust `thrust_n`, √(T/2ρA), m/s.
+    pub fn induced_velocity_mps(&self, thrust_n: f64) -> f64 {
+        (thrust_n.max(0.0) / (2.0 * self.air_density_kgpm3 * self.main_disk_area_m2())).sqrt()
     }
 
     /// Weight m·g, N.

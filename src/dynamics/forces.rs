@@ -1,8 +1,9 @@
 //! Forces and moments on the airframe for given actuators, rotor speed and wind.
 //!
 //! Implemented equations (see docs/dynamics.md §2 for derivations and deviations):
-//! * main-rotor lift `T = ½ρ(s·v)²S·C_L(η + w/(s·v))` along body −z, with `s` the rotor speed
-//!   fraction, `v` the r.m.s. blade speed and `w` the body-z air speed (inflow damping);
+//! * main-rotor lift `T = ½ρ(s·v)²S·C_L(η + (w − v_i)/(s·v))` along body −z, with `s` the
+//!   rotor speed fraction, `v` the r.m.s. blade speed, `w` the body-z air speed and `v_i` the
+//!   momentum-theory induced velocity (see [`main_thrust_n`]);
 //! * cyclic moments `M_x = 2·L_r(σx)·r/2`, `M_y = 2·L_r(σy)·r/2`, `L_r` on half the blade area;
 //! * tail moment `M_z = L_t(τ)·l` and the main-rotor torque reaction `+Q(T)` on body z;
 //! * rotor rate damping `−s·I·ω/τ_d`; body-axis quadratic drag and a linear H-force term;
@@ -27,6 +28,28 @@ pub struct Wrench {
     pub thrust_n: f64,
 }
 
+/// Main-rotor thrust for blade angle `eta_rad`, body-z air speed `body_w_mps` (positive when
+/// air flows up through the disk, i.e. descending) and rotor speed fraction `speed_frac`, N.
+///
+/// The attack angle is reduced by the inflow angle `(v_i − w)/(s·v)`, where the induced
+/// velocity `v_i = c·√T` (`c = 1/√(2ρA)`) depends on the thrust itself. With the rising branch
+/// `T = K·(η₀ − c√T/V)` (`K = ½ρ(sv)²S·k_a`, `V = s·v`, `η₀ = η + w/V`) this is a quadratic in
+/// `√T`, solved in closed form; the piecewise C_L (stall) is then applied at that attack angle.
+#[inline]
+pub fn main_thrust_n(af: &Airframe, eta_rad: f64, body_w_mps: f64, speed_frac: f64) -> f64 {
+    let s2 = speed_frac * speed_frac;
+    let blade_speed = (af.main_blade_speed_mps() * speed_frac).max(1e-6);
+    let eta0 = eta_rad + (body_w_mps / blade_speed).clamp(-MAX_INFLOW_RAD, MAX_INFLOW_RAD);
+    let k = af.main_lift_per_cl_n() * s2 * af.lift_curve.slope_per_rad;
+    if eta0 <= 0.0 || k <= 0.0 {
+        return af.main_lift_per_cl_n() * s2 * af.lift_curve.coefficient(eta0);
+    }
+    let b = k * af.induced_velocity_mps(1.0) / blade_speed;
+    let root_t = 0.5 * (-b + (b * b + 4.0 * k * eta0).sqrt());
+    let eta = eta0 - af.induced_velocity_mps(1.0) * root_t / blade_speed;
+    af.main_lift_per_cl_n() * s2 * af.lift_curve.coefficient(eta)
+}
+
 /// Computes the [`Wrench`] for `state` under actuators `act` (already clamped), rotor speed
 /// fraction `speed_frac` (0..1 of nominal) and wind `wind_ned_mps`.
 #[inline]
@@ -43,10 +66,8 @@ pub fn wrench(
     let s2 = speed_frac * speed_frac;
     let curve = &af.lift_curve;
 
-    let blade_speed = (af.main_blade_speed_mps() * speed_frac).max(1e-6);
-    let inflow_rad = (air_frd.z / blade_speed).clamp(-MAX_INFLOW_RAD, MAX_INFLOW_RAD);
-    let eta = af.collective_angle_rad(act.collective) + inflow_rad;
-    let thrust_n = af.main_lift_per_cl_n() * s2 * curve.coefficient(eta);
+    let thrust_n =
+        main_thrust_n(af, af.collective_angle_rad(act.collective), air_frd.z, speed_frac);
 
     let cyc = af.cyclic_moment_per_cl_nm() * s2;
     let sigma_x = act.cyclic_roll * af.cyclic_max_rad;
