@@ -26,10 +26,10 @@ pub use store::{ParamError, ParamStore, ParamValue, check, default_value};
 /// `params/<group>.toml`; a test fails if a file on disk is missing here.
 pub const GROUPS: &[(&str, &str)] = &[
     ("vehicle", include_str!("../../params/vehicle.toml")),
-    // ("planner", include_str!("../../params/planner.toml")),
-    // ("airframe", include_str!("../../params/airframe.toml")),
-    // ("control", include_str!("../../params/control.toml")),
-    // ("sim", include_str!("../../params/sim.toml")),
+    ("planner", include_str!("../../params/planner.toml")),
+    ("airframe", include_str!("../../params/airframe.toml")),
+    ("control", include_str!("../../params/control.toml")),
+    ("sim", include_str!("../../params/sim.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).
