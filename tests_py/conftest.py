@@ -1,0 +1,95 @@
+"""Fixtures for hexpilot's end-to-end tests: every test starts its own vehicle process.
+
+- `vehicle_factory(speedup=1.0, extra_args=(), start=True)` -> Vehicle on a fresh --instance
+  (ports 18570+N, 14580+N, 14540+N all free, N locked against concurrent runs), its own
+  --state-dir and a --gcs-remote pointing at a pymavlink udpin socket (`vehicle.gcs`).
+  At teardown every vehicle still running gets SIGTERM and must exit 0 without a panic.
+- `vehicle`: one such vehicle at speedup 1, already heartbeating.
+- `mavsdk_factory(url)` -> helpers.MavsdkClient, destroyed at teardown.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import helpers  # noqa: E402
+
+
+@pytest.fixture
+def vehicle_factory(tmp_path):
+    made: list[tuple[helpers.Vehicle, helpers.InstanceLease]] = []
+
+    def make(speedup: float = 1.0, extra_args=(), start: bool = True) -> helpers.Vehicle:
+        lease = helpers.InstanceLease()
+        idx = len(made)
+        state_dir = tmp_path / f"state{idx}"
+        state_dir.mkdir()
+        v = helpers.Vehicle(
+            instance=lease.n,
+            state_dir=state_dir,
+            log_dir=tmp_path,
+            gcs=helpers.gcs_udpin(),
+            speedup=speedup,
+            extra_args=list(extra_args),
+        )
+        made.append((v, lease))
+        if start:
+            v.start()
+        return v
+
+    yield make
+
+    problems = []
+    for v, lease in made:
+        try:
+            if v.running():
+                v.stop_clean()
+        except AssertionError as e:
+            problems.append(f"vehicle instance {v.instance}: {e}")
+        finally:
+            v.gcs.close()
+            lease.release()
+    if problems:
+        pytest.fail("teardown: " + "\n".join(problems), pytrace=False)
+
+
+@pytest.fixture
+def vehicle(vehicle_factory) -> helpers.Vehicle:
+    return vehicle_factory()
+
+
+@pytest.fixture
+def mavsdk_factory():
+    clients: list[helpers.MavsdkClient] = []
+    helpers.quiet_mavsdk_logs()
+
+    def make(url: str) -> helpers.MavsdkClient:
+        c = helpers.MavsdkClient(url)
+        clients.append(c)
+        return c
+
+    yield make
+    for c in clients:
+        c.close()
+
+
+def mavsdk_udpin_url(v: helpers.Vehicle) -> str:
+    """MAVSDK binds the vehicle's API remote port; the vehicle sends first."""
+    return f"udpin://127.0.0.1:{v.api_remote_port}"
+
+
+def mavsdk_udpout_url(v: helpers.Vehicle) -> str:
+    """MAVSDK sends to the vehicle's bound API port; MAVSDK heartbeats first."""
+    return f"udpout://127.0.0.1:{v.api_bind_port}"
+
+
+@pytest.fixture
+def drone(vehicle, mavsdk_factory):
+    """A MAVSDK System for `vehicle`, connected with udpin on its API remote port."""
+    client = mavsdk_factory(mavsdk_udpin_url(vehicle))
+    return client.first_autopilot(timeout_s=10.0)
