@@ -58,8 +58,8 @@ def test_geofence_upload_download(vehicle, drone):
     back = bounded(geofence.download_geofence, timeout_s=30, what="download_geofence")
     assert len(back.polygons) == 1 and len(back.circles) == 1, str(back)
     assert back.polygons[0].fence_type == FenceType.EXCLUSION
-    assert [(p.latitude_deg, p.longitude_deg) for p in back.polygons[0].points] == pytest.approx(
-        corners, abs=2e-7)
+    got_pts = [c for p in back.polygons[0].points for c in (p.latitude_deg, p.longitude_deg)]
+    assert got_pts == pytest.approx([c for pt in corners for c in pt], abs=2e-7)
     assert back.circles[0].radius == pytest.approx(radius_m)
 
     # The mission is a separate store: untouched by the fence upload.

@@ -37,11 +37,11 @@ def _garbage(rng: random.Random, sysid: int) -> list[bytes]:
     ]
     absurd = [
         # Absurd counts, for every mission type and a bogus one.
-        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 65535, 0, 0)),
-        _frame(mav2.MAVLink_mission_count_message(sysid, 0, 60000, 1, 0)),
-        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 40000, 2, 0)),
-        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 1, 255, 0)),
-        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 30000, 77, 0)),
+        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 65535, 0)),
+        _frame(mav2.MAVLink_mission_count_message(sysid, 0, 60000, 1)),
+        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 40000, 2)),
+        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 1, 255)),
+        _frame(mav2.MAVLink_mission_count_message(sysid, 1, 30000, 77)),
         # Items nobody asked for, out of range fields.
         _frame(mav2.MAVLink_mission_item_int_message(sysid, 1, 9999, 3, 16, 0, 1, 0, 0, 0, 0,
                                                      2_000_000_000, -2_000_000_000,

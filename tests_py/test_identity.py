@@ -1,6 +1,7 @@
 """Heartbeat identity and the basic request/command answers (reference §1, §2.3, §6, §9)."""
 
 import statistics
+import struct
 import time
 
 import pytest
@@ -87,15 +88,36 @@ def test_autopilot_version_via_legacy_command_520(vehicle):
     assert av.capabilities & mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_INT
 
 
+def _raw_v2(m) -> tuple[int, int, bytes]:
+    """(sysid, compid, zero-extended payload) of a frame pymavlink could not decode."""
+    buf = bytes(m.data)
+    assert buf[0] == 0xFD, f"not a MAVLink 2 frame (magic {buf[0]:#x})"
+    mlen, sysid, compid = buf[1], buf[5], buf[6]
+    return sysid, compid, buf[10:10 + mlen]
+
+
 def test_protocol_version_answered(vehicle):
+    """PROTOCOL_VERSION (300), as a MAVLink 2 frame. pymavlink 2.4.50's dialects lack this
+    message, so it arrives as UNKNOWN_300 and is decoded here (version, min, max: uint16)."""
     conn = vehicle.gcs
-    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_REQUEST_MESSAGE,
-                 (mavlink.MAVLINK_MSG_ID_PROTOCOL_VERSION,))
+    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_REQUEST_MESSAGE, (300,))
     ack = command_ack(conn, vehicle, mavlink.MAV_CMD_REQUEST_MESSAGE)
     assert ack.result == mavlink.MAV_RESULT_ACCEPTED, f"result {ack.result}"
-    pv = wait_for(conn, "PROTOCOL_VERSION", 2.0, src_system=vehicle.sysid, src_component=1)
-    assert pv.version == 200, pv.to_dict()
-    assert pv.min_version <= 200 <= pv.max_version, pv.to_dict()
+    m = wait_for(conn, "UNKNOWN_300", 2.0, what="PROTOCOL_VERSION")
+    sysid, compid, payload = _raw_v2(m)
+    assert (sysid, compid) == (vehicle.sysid, 1)
+    version, min_v, max_v = struct.unpack("<HHH", (payload + bytes(22))[:6])
+    assert version == 200, f"PROTOCOL_VERSION.version {version}"
+    assert min_v <= 200 <= max_v, f"min_version {min_v}, max_version {max_v}"
+
+
+def test_protocol_version_via_legacy_command_519(vehicle):
+    conn = vehicle.gcs
+    command_long(conn, vehicle.sysid, 519, (1,))  # MAV_CMD_REQUEST_PROTOCOL_VERSION
+    ack = command_ack(conn, vehicle, 519)
+    assert ack.result == mavlink.MAV_RESULT_ACCEPTED, f"result {ack.result}"
+    m = wait_for(conn, "UNKNOWN_300", 2.0, what="PROTOCOL_VERSION")
+    assert _raw_v2(m)[:2] == (vehicle.sysid, 1)
 
 
 def test_unknown_command_unsupported_quickly(vehicle):
@@ -115,7 +137,7 @@ def test_unknown_command_unsupported_quickly(vehicle):
 def test_unknown_request_message_unsupported(vehicle):
     conn = vehicle.gcs
     command_long(conn, vehicle.sysid, mavlink.MAV_CMD_REQUEST_MESSAGE,
-                 (mavlink.MAVLINK_MSG_ID_COMPONENT_METADATA,))
+                 (397,))  # COMPONENT_METADATA
     ack = command_ack(conn, vehicle, mavlink.MAV_CMD_REQUEST_MESSAGE)
     assert ack.result == mavlink.MAV_RESULT_UNSUPPORTED, f"result {ack.result}"
 

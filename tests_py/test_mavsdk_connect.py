@@ -1,6 +1,7 @@
 """MAVSDK (native 4.x binding) finds the vehicle as an autopilot and reports it healthy
 (reference §1.1, §3.2), over both UDP directions on the API link."""
 
+import math
 import time
 
 import pytest
@@ -60,7 +61,7 @@ def test_telemetry_position_and_home(drone):
     telemetry = Telemetry(drone)
     wait_until(lambda: telemetry.health().is_home_position_ok, 6.0, "is_home_position_ok")
     home = telemetry.home()
-    wait_until(lambda: telemetry.position().latitude_deg != 0.0, 3.0, "a position fix")
+    wait_until(lambda: math.isfinite(telemetry.position().latitude_deg), 3.0, "a position fix")
     pos = telemetry.position()
     # Standing on the ground at home.
     assert abs(pos.latitude_deg - home.latitude_deg) < 1e-5, (str(pos), str(home))
