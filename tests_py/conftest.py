@@ -93,3 +93,10 @@ def drone(vehicle, mavsdk_factory):
     """A MAVSDK System for `vehicle`, connected with udpin on its API remote port."""
     client = mavsdk_factory(mavsdk_udpin_url(vehicle))
     return client.first_autopilot(timeout_s=10.0)
+
+
+@pytest.fixture
+def flight_vehicle(vehicle_factory) -> helpers.Vehicle:
+    """For flying tests: a vehicle at --speedup helpers.FLIGHT_SPEEDUP (env
+    HEXPILOT_TEST_SPEEDUP, default 20); scale simulated-time waits with vehicle.wall_s()."""
+    return vehicle_factory(speedup=helpers.FLIGHT_SPEEDUP)

@@ -728,3 +728,104 @@ def sample_mission(home: tuple[float, float, float], alt_m: float = 20.0) -> lis
         Item(mavlink.MAV_CMD_NAV_WAYPOINT, rel, (0.0, 1.0, 0.0, nan), *wp[2], alt_m),
         Item(mavlink.MAV_CMD_NAV_LAND, rel, (0.0, 0.0, 0.0, nan), *wp[2], 0.0),
     ]
+
+
+# ---------------------------------------------------------------------------------------------
+# For flying tests (issue 5): recorders that keep every sample while a test waits, geometry.
+# ---------------------------------------------------------------------------------------------
+
+# Flight tests run at this --speedup unless HEXPILOT_TEST_SPEEDUP says otherwise (>= 10).
+FLIGHT_SPEEDUP = float(os.environ.get("HEXPILOT_TEST_SPEEDUP", "20"))
+
+
+class Recorder:
+    """Reads a pymavlink connection and keeps every message from one system, by type, with its
+    arrival time (`m._wall`), so a test can wait for an event and still check every position
+    sample seen on the way (e.g. "never inside the zone")."""
+
+    def __init__(self, conn, sysid: int):
+        self.conn, self.sysid = conn, sysid
+        self.by_type: dict[str, list] = {}
+
+    def pump(self, timeout_s: float = 0.2):
+        m = self.conn.recv_match(blocking=True, timeout=timeout_s)
+        if m is None or m.get_type() == "BAD_DATA" or m.get_srcSystem() != self.sysid:
+            return None
+        m._wall = time.monotonic()
+        self.by_type.setdefault(m.get_type(), []).append(m)
+        return m
+
+    def wait_for(self, msg_type, timeout_s: float, predicate: Optional[Callable] = None,
+                 what: str = ""):
+        types = {msg_type} if isinstance(msg_type, str) else set(msg_type)
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            m = self.pump(min(0.2, max(0.0, deadline - time.monotonic())))
+            if m is not None and m.get_type() in types and (predicate is None or predicate(m)):
+                return m
+        last = {t: self.by_type.get(t, [None])[-1] for t in types}
+        raise AssertionError(
+            f"no {'/'.join(sorted(types))} {what} within {timeout_s:.1f} s; last seen: "
+            f"{ {t: (m.to_dict() if m else None) for t, m in last.items()} }"
+        )
+
+    def run_for(self, duration_s: float) -> None:
+        deadline = time.monotonic() + duration_s
+        while time.monotonic() < deadline:
+            self.pump(min(0.2, max(0.0, deadline - time.monotonic())))
+
+    def all(self, msg_type: str) -> list:
+        return self.by_type.get(msg_type, [])
+
+    def positions(self) -> list[tuple[int, float, float, float]]:
+        """(time_boot_ms, lat_deg, lon_deg, relative_alt_m) of every GLOBAL_POSITION_INT."""
+        return [(m.time_boot_ms, m.lat / 1e7, m.lon / 1e7, m.relative_alt / 1e3)
+                for m in self.all("GLOBAL_POSITION_INT")]
+
+
+class MavsdkPositions:
+    """Every MAVSDK position sample (telemetry.subscribe_position), thread-safe."""
+
+    def __init__(self, telemetry):
+        self._lock = threading.Lock()
+        self.samples: list[tuple[float, float, float, float]] = []
+        self._telemetry = telemetry
+        self._handle = telemetry.subscribe_position(self._on_position)
+
+    def _on_position(self, pos, _user_data=None):
+        with self._lock:
+            self.samples.append((time.monotonic(), pos.latitude_deg, pos.longitude_deg,
+                                 pos.relative_altitude_m))
+
+    def snapshot(self) -> list[tuple[float, float, float, float]]:
+        with self._lock:
+            return list(self.samples)
+
+    def close(self) -> None:
+        self._telemetry.unsubscribe_position(self._handle)
+
+
+def distance_m(lat1: float, lon1: float, lat2: float, lon2: float) -> float:
+    """Great-circle distance (haversine), metres."""
+    r = 6_371_000.0
+    p1, p2 = math.radians(lat1), math.radians(lat2)
+    dp, dl = p2 - p1, math.radians(lon2 - lon1)
+    a = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
+    return 2 * r * math.asin(min(1.0, math.sqrt(a)))
+
+
+def inside_polygon(lat: float, lon: float, vertices: list[tuple[float, float]]) -> bool:
+    """Ray casting in lat/lon (fine for small polygons away from the poles)."""
+    inside = False
+    j = len(vertices) - 1
+    for i in range(len(vertices)):
+        (yi, xi), (yj, xj) = vertices[i], vertices[j]
+        if (yi > lat) != (yj > lat) and lon < (xj - xi) * (lat - yi) / (yj - yi) + xi:
+            inside = not inside
+        j = i
+    return inside
+
+
+def closest_approach_m(samples: Iterable[tuple], lat: float, lon: float) -> float:
+    """Smallest horizontal distance from any (_, lat, lon, ...) sample to (lat, lon)."""
+    return min((distance_m(s[1], s[2], lat, lon) for s in samples), default=math.inf)
