@@ -216,6 +216,7 @@ class Vehicle:
         """Start the process; by default wait (wall clock) for its first HEARTBEAT on the GCS link."""
         assert self.proc is None or self.proc.poll() is not None, "vehicle already running"
         self._runs += 1
+        drain(self.gcs)  # nothing from a previous run may answer this run's requests
         with open(self.stdout_path, "wb") as out, open(self.stderr_path, "wb") as err:
             self.proc = subprocess.Popen(
                 self.argv(),
