@@ -69,6 +69,7 @@ def test_mavsdk_set_param_float_and_takeoff_altitude(vehicle, drone):
 def test_pymavlink_param_fetch_all(vehicle):
     got = fetch_all_params(vehicle.gcs, vehicle, timeout_s=10.0)
     by_index, counts = got["by_index"], got["counts_seen"]
+    assert counts, "no PARAM_VALUE at all within 10 s of PARAM_REQUEST_LIST"
     assert len(counts) == 1, f"param_count not constant: {sorted(counts)}"
     (count,) = counts
     assert count > 0
