@@ -4,6 +4,8 @@ pub mod codec;
 pub mod command;
 pub mod convert;
 pub mod mission_protocol;
+pub mod mission_upload;
+pub mod mission_wire;
 pub mod param_protocol;
 
 /// A MAVLink identity: system and component id.
