@@ -3,7 +3,7 @@
 
 mod cli;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::process::ExitCode;
 
 /// A simulated PX4-flavoured helicopter autopilot speaking MAVLink over UDP.
@@ -21,8 +21,19 @@ enum Command {
     Run(cli::run::RunArgs),
 }
 
+/// Parses the command line; `hexpilot --help` also shows every `run` option (the command users
+/// start with), rendered from the same definitions as `hexpilot run --help`.
+fn parse_cli() -> Cli {
+    let mut cmd = Cli::command();
+    let run_help =
+        cmd.find_subcommand_mut("run").map(|c| c.render_help().to_string()).unwrap_or_default();
+    let cmd = cmd.after_help(format!("`hexpilot run` (start a vehicle):\n{run_help}"));
+    let matches = cmd.get_matches();
+    Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit())
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = parse_cli();
     cli::init_tracing();
     let result = match cli.cmd {
         Command::Run(args) => cli::run::run(args),

@@ -129,6 +129,7 @@ pub fn run(args: RunArgs) -> Result<()> {
 }
 
 async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
+    let shutdown = shutdown_signal()?;
     let n = args.instance;
     let gcs_bind = SocketAddr::new(args.bind, 18570 + n);
     let api_bind = SocketAddr::new(args.bind, 14580 + n);
@@ -163,7 +164,7 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let runner =
         Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog)
             .with_state_dir(state_dir);
-    let stats = runner.run(shutdown_signal()).await;
+    let stats = runner.run(shutdown).await;
     tracing::info!(?stats, "hexpilot stopped");
     Ok(())
 }
@@ -179,17 +180,16 @@ fn unix_now_us() -> u64 {
         .unwrap_or(0)
 }
 
-async fn shutdown_signal() {
+/// Installs SIGINT/SIGTERM handlers (before any socket is bound, so an early signal still
+/// exits cleanly) and returns a future that resolves on either.
+fn shutdown_signal() -> Result<impl std::future::Future<Output = ()>> {
     use tokio::signal::unix::{SignalKind, signal};
-    let (Ok(mut term), Ok(mut int)) =
-        (signal(SignalKind::terminate()), signal(SignalKind::interrupt()))
-    else {
-        // Without signal handlers the process still ends on the default SIGINT/SIGTERM action.
-        std::future::pending::<()>().await;
-        return;
-    };
-    tokio::select! {
-        _ = term.recv() => {}
-        _ = int.recv() => {}
-    }
+    let mut term = signal(SignalKind::terminate()).context("installing the SIGTERM handler")?;
+    let mut int = signal(SignalKind::interrupt()).context("installing the SIGINT handler")?;
+    Ok(async move {
+        tokio::select! {
+            _ = term.recv() => {}
+            _ = int.recv() => {}
+        }
+    })
 }
