@@ -11,6 +11,7 @@
 
 pub mod control;
 pub mod dynamics;
+pub mod flight;
 pub mod geo;
 pub mod guidance;
 pub mod link;

@@ -42,6 +42,7 @@ const ARM_FORCE_MAGIC: f32 = 21196.0;
 
 /// A handler's verdict: the result and any messages to send after the ACK.
 pub(super) struct Verdict {
+    /// The ACK result.
     pub(super) result: MavResult,
     pub(super) after_ack: Vec<MavMessage>,
 }

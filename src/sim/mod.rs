@@ -4,6 +4,7 @@
 pub mod clock;
 pub mod commander;
 pub mod commands;
+pub mod flying;
 pub mod outbound;
 #[cfg(feature = "runtime")]
 pub mod runner;

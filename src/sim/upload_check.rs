@@ -4,10 +4,14 @@
 //! STATUSTEXT.
 
 use crate::geo::GeoPoint;
+use crate::geo::LocalFrame;
 use crate::mission::fence::Fence;
 use crate::mission::item::{MissionItem, MissionKind};
+use crate::mission::nav::NavPoint;
 use crate::mission::store::MissionStore;
+use crate::planner::zones::ZoneNe;
 use crate::protocol::mission_protocol::Refusal;
+use mavlink::dialects::common::MavMissionResult;
 
 /// A snapshot of what the check needs, refreshed whenever the store changes.
 #[derive(Debug, Clone)]
@@ -33,14 +37,55 @@ impl UploadContext {
     }
 }
 
-/// Checks a complete upload of `kind` against the rest of the stored state.
+/// Checks a complete upload of `kind` against the rest of the stored state: a mission
+/// waypoint inside a no-flight zone of the stored fence (or outside its inclusion zones) is
+/// refused. A fence upload is accepted; a mission it invalidates is refused at start.
 ///
 /// # Errors
 /// The refusal to send.
-pub fn check(
-    _ctx: &UploadContext,
-    _kind: MissionKind,
-    _items: &[MissionItem],
-) -> Result<(), Refusal> {
+pub fn check(ctx: &UploadContext, kind: MissionKind, items: &[MissionItem]) -> Result<(), Refusal> {
+    if kind != MissionKind::Mission || ctx.fence.zones.is_empty() {
+        return Ok(());
+    }
+    let frame = LocalFrame::new(ctx.home);
+    for it in items.iter().filter(|i| i.has_position() && !(i.x == 0 && i.y == 0)) {
+        let p = NavPoint {
+            lat_deg: it.lat_deg(),
+            lon_deg: it.lon_deg(),
+            alt_rel_m: it.alt_rel_m(ctx.home.alt_amsl_m),
+        };
+        let (n, e) = frame.to_ne_m(p.lat_deg, p.lon_deg);
+        if let Some(zone) =
+            zone_containing(&frame, &ctx.fence, nalgebra::Vector3::new(n, e, -p.alt_rel_m))
+        {
+            return Err(Refusal {
+                result: MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
+                text: format!("Item {} inside {zone}", it.seq),
+            });
+        }
+    }
     Ok(())
+}
+
+/// The label of the first no-flight zone containing `p` (NED, m), or of the inclusion zones if
+/// `p` is outside all of them.
+pub fn zone_containing(
+    frame: &LocalFrame,
+    fence: &Fence,
+    p: nalgebra::Vector3<f64>,
+) -> Option<String> {
+    let ne = (p.x, p.y);
+    let alt = -p.z;
+    let zones = ZoneNe::from_fence(fence, frame);
+    let in_band = |z: &ZoneNe| z.alt_band_rel_m.is_none_or(|(lo, hi)| alt >= lo && alt <= hi);
+    if let Some(z) =
+        zones.iter().find(|z| !z.inclusion && in_band(z) && z.signed_distance_m(ne) < 0.0)
+    {
+        return Some(z.label.clone());
+    }
+    let inclusions: Vec<&ZoneNe> = zones.iter().filter(|z| z.inclusion).collect();
+    if !inclusions.is_empty() && !inclusions.iter().any(|z| z.signed_distance_m(ne) <= 0.0) {
+        return Some("no inclusion zone (outside the allowed area)".into());
+    }
+    None
 }

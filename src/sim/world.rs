@@ -4,7 +4,9 @@
 
 use super::outbound::{Dest, LinkId, Outbound, Payload};
 use super::upload_check::UploadContext;
-use crate::geo::GeoPoint;
+use crate::flight::Flight;
+use crate::flight::config::FlightConfig;
+use crate::geo::{GeoPoint, LocalFrame};
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
@@ -61,6 +63,22 @@ pub struct SimWorld {
     mission_link: LinkId,
     /// What the upload check needs, kept apart from the store it guards.
     upload_ctx: UploadContext,
+    /// The flying vehicle.
+    pub(super) flight: Flight,
+    /// Flight settings from the parameters.
+    pub(super) fcfg: FlightConfig,
+    /// The local frame around home.
+    pub(super) frame: LocalFrame,
+    /// Cruise speed set by DO_CHANGE_SPEED, m/s.
+    pub(super) speed_override_mps: Option<f64>,
+    /// Last mission item reached.
+    pub(super) last_reached: Option<u16>,
+    /// Largest cross-track error seen, m.
+    pub(super) max_cross_track_m: f64,
+    /// When the vehicle state was last synchronised from the flight.
+    pub(super) last_sync: SimTime,
+    /// Takeoff altitude asked for before arming (QGroundControl's order), m above home.
+    pub(super) pending_takeoff_alt_m: Option<f64>,
 }
 
 impl SimWorld {
@@ -68,6 +86,7 @@ impl SimWorld {
     pub fn new(cfg: WorldConfig) -> Self {
         let max_items =
             cfg.params.get_i32("MIS_ITEMS_MAX").map_or(1000, |n| n.clamp(1, 65535) as u16);
+        let fcfg = FlightConfig::from_params(&cfg.params);
         let mut w = Self {
             own: cfg.own,
             state: VehicleState::on_ground_at(cfg.home),
@@ -80,6 +99,14 @@ impl SimWorld {
             missions: cfg.missions,
             mission_link: LinkId(0),
             upload_ctx: UploadContext::new(cfg.home),
+            flight: Flight::new(&fcfg),
+            fcfg,
+            frame: LocalFrame::new(cfg.home),
+            speed_override_mps: None,
+            last_reached: None,
+            max_cross_track_m: 0.0,
+            last_sync: SimTime::ZERO,
+            pending_takeoff_alt_m: None,
         };
         w.upload_ctx.refresh(&w.missions);
         w.sync_mission_state();
@@ -239,6 +266,7 @@ impl SimWorld {
     }
 
     fn apply_mission_output(&mut self, r: MissionOutput, out: &mut Vec<Outbound>) {
+        let mut replan = false;
         let link = self.mission_link;
         out.extend(r.replies.into_iter().map(|(to, m)| Outbound::msg(Dest::Peer(link, to), m)));
         for ev in r.events {
@@ -246,11 +274,15 @@ impl SimWorld {
                 MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
                     self.dirty.missions = true;
                     self.upload_ctx.refresh(&self.missions);
+                    replan = true;
                 }
                 MissionEvent::CurrentSet(_) => {}
             }
             self.sync_mission_state();
             out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.state)));
+        }
+        if replan {
+            self.replan_if_flying_mission(self.now, out);
         }
     }
 
@@ -268,9 +300,17 @@ impl SimWorld {
 
     /// Advances simulated time to `now` and emits the telemetry due on each link.
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
-        if now > self.now {
-            self.now = now;
-        }
+        self.fly_until(now, out);
+        self.emit_due(out);
+    }
+
+    /// The earliest stream or protocol deadline.
+    pub(super) fn telemetry_deadline(&self) -> Option<SimTime> {
+        self.next_deadline()
+    }
+
+    /// Emits what is due at `self.now`: protocol retries and telemetry.
+    pub(super) fn emit_due(&mut self, out: &mut Vec<Outbound>) {
         if self.mission_svc.next_deadline().is_some_and(|d| d <= self.now) {
             let r = self.mission_svc.poll(self.now, &self.missions);
             self.apply_mission_output(r, out);

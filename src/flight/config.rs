@@ -1,0 +1,66 @@
+//! Everything the flying vehicle needs from the parameters, read once per (re)plan.
+
+use crate::control::Gains;
+use crate::dynamics::{Airframe, SimConfig};
+use crate::params::ParamStore;
+use crate::planner::config::PlannerConfig;
+
+/// Flight settings in SI units.
+#[derive(Debug, Clone)]
+pub struct FlightConfig {
+    /// Airframe constants.
+    pub airframe: Airframe,
+    /// Controller gains.
+    pub gains: Gains,
+    /// Physics rate, disturbances and seed.
+    pub sim: SimConfig,
+    /// Honeycomb planner settings.
+    pub planner: PlannerConfig,
+    /// Takeoff altitude above home when none is given (MIS_TAKEOFF_ALT), m.
+    pub takeoff_alt_m: f64,
+    /// Return altitude above home (RTL_RETURN_ALT), m.
+    pub rtl_alt_m: f64,
+    /// Mission cruise speed (MPC_XY_CRUISE), m/s.
+    pub cruise_mps: f64,
+    /// Default acceptance radius (NAV_ACC_RAD), m.
+    pub acceptance_m: f64,
+    /// Time on the ground after touchdown before disarming (COM_DISARM_LAND), s.
+    pub disarm_after_land_s: f64,
+    /// Battery: seconds of flight from full to empty (SIM_BAT_DRAIN).
+    pub battery_drain_s: f64,
+    /// Battery capacity (SIM_BAT_CAP_MAH), mAh.
+    pub battery_capacity_mah: f64,
+    /// Minimum charge to arm (SIM_BAT_MIN_PCT), fraction.
+    pub battery_min_frac: f64,
+    /// Whether pre-arm checks run (COM_ARM_CHK).
+    pub prearm_checks: bool,
+}
+
+impl FlightConfig {
+    /// Reads every setting from `p` (defaults where a name is missing).
+    pub fn from_params(p: &ParamStore) -> Self {
+        let get = |n: &str| p.get_f64(n);
+        let or = |n: &str, d: f64| p.get_f64(n).unwrap_or(d);
+        Self {
+            airframe: Airframe::from_lookup(&get),
+            gains: Gains::from_lookup(&get),
+            sim: SimConfig::from_lookup(&get),
+            planner: PlannerConfig::from_lookup(&get),
+            takeoff_alt_m: or("MIS_TAKEOFF_ALT", 10.0),
+            rtl_alt_m: or("RTL_RETURN_ALT", 30.0),
+            cruise_mps: or("MPC_XY_CRUISE", 10.0),
+            acceptance_m: or("NAV_ACC_RAD", 5.0),
+            disarm_after_land_s: or("COM_DISARM_LAND", 2.0),
+            battery_drain_s: or("SIM_BAT_DRAIN", 1200.0),
+            battery_capacity_mah: or("SIM_BAT_CAP_MAH", 5000.0),
+            battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,
+            prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
+        }
+    }
+
+    /// The lowest flight level's altitude above home, m (legs are planned from there).
+    pub fn min_level_alt_m(&self) -> f64 {
+        let (lmin, _) = self.planner.level_range();
+        f64::from(lmin) * self.planner.level_m
+    }
+}
