@@ -100,3 +100,14 @@ def flight_vehicle(vehicle_factory) -> helpers.Vehicle:
     """For flying tests: a vehicle at --speedup helpers.FLIGHT_SPEEDUP (env
     HEXPILOT_TEST_SPEEDUP, default 20); scale simulated-time waits with vehicle.wall_s()."""
     return vehicle_factory(speedup=helpers.FLIGHT_SPEEDUP)
+
+
+@pytest.fixture
+def flight_drone(flight_vehicle, mavsdk_factory):
+    """A MAVSDK System for `flight_vehicle` (udpin on its API remote port), health_all_ok."""
+    from mavsdk.plugins.telemetry import Telemetry
+
+    system = mavsdk_factory(mavsdk_udpin_url(flight_vehicle)).first_autopilot(timeout_s=10.0)
+    telemetry = Telemetry(system)
+    helpers.wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
+    return system

@@ -830,3 +830,206 @@ def inside_polygon(lat: float, lon: float, vertices: list[tuple[float, float]]) 
 def closest_approach_m(samples: Iterable[tuple], lat: float, lon: float) -> float:
     """Smallest horizontal distance from any (_, lat, lon, ...) sample to (lat, lon)."""
     return min((distance_m(s[1], s[2], lat, lon) for s in samples), default=math.inf)
+
+
+# ---------------------------------------------------------------------------------------------
+# Flight tests (issue 5): a recorder thread, telemetry rates, mission geometry and budgets.
+# ---------------------------------------------------------------------------------------------
+
+MISSION_STATE_ACTIVE = 3
+MISSION_STATE_COMPLETE = 5
+PX4_MISSION_MODE = 0x04040000
+PX4_HOLD_MODE = 0x03040000
+
+
+class BackgroundRecorder(Recorder):
+    """A Recorder pumped by its own thread, so nothing is lost while the test thread blocks in
+    MAVSDK calls. The test thread must not read `conn` itself meanwhile (sending is fine)."""
+
+    def __init__(self, conn, sysid: int):
+        super().__init__(conn, sysid)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="recorder", daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            m = self.conn.recv_match(blocking=True, timeout=0.1)
+            if m is None or m.get_type() == "BAD_DATA" or m.get_srcSystem() != self.sysid:
+                continue
+            m._wall = time.monotonic()
+            with self._lock:
+                self.by_type.setdefault(m.get_type(), []).append(m)
+
+    def all(self, msg_type: str) -> list:
+        with self._lock:
+            return list(self.by_type.get(msg_type, []))
+
+    def last(self, msg_type: str):
+        with self._lock:
+            got = self.by_type.get(msg_type)
+            return got[-1] if got else None
+
+    def wait_until(self, pred: Callable[["BackgroundRecorder"], bool], timeout_s: float,
+                   what: str) -> None:
+        wait_until(lambda: pred(self), timeout_s, what)
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+
+def set_message_rate(conn, vehicle: Vehicle, msg_id: int, sim_hz: float) -> None:
+    """SET_MESSAGE_INTERVAL on this link (rate in simulated time); no ack awaited here, so it can
+    be sent while a BackgroundRecorder owns the socket."""
+    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL,
+                 (float(msg_id), 1e6 / sim_hz))
+
+
+def dist3d_m(sample: tuple, lat: float, lon: float, rel_alt_m: float) -> float:
+    """3-D distance from a (_, lat, lon, rel_alt) sample to a point with a relative altitude."""
+    return math.hypot(distance_m(sample[1], sample[2], lat, lon), sample[3] - rel_alt_m)
+
+
+def closest_approach_3d_m(samples: Iterable[tuple], lat: float, lon: float,
+                          rel_alt_m: float) -> float:
+    return min((dist3d_m(s, lat, lon, rel_alt_m) for s in samples), default=math.inf)
+
+
+def passes_in_order(samples: list[tuple], points: list[tuple[float, float, float, float]]):
+    """For each (lat, lon, rel_alt, radius) in order, the index of the first sample within
+    radius (3-D) after the previous point's; None where a point was never passed so.
+    Also returns each point's closest approach over all samples (for messages)."""
+    first: list[Optional[int]] = []
+    start = 0
+    for lat, lon, alt, radius in points:
+        hit = next((i for i in range(start, len(samples))
+                    if dist3d_m(samples[i], lat, lon, alt) <= radius), None)
+        first.append(hit)
+        if hit is not None:
+            start = hit
+    closest = [closest_approach_3d_m(samples, lat, lon, alt) for lat, lon, alt, _ in points]
+    return first, closest
+
+
+def approach_report(samples: list[tuple], points: list[tuple[float, float, float, float]],
+                    reached_wall: dict[int, float], seqs: list[int]) -> list[str]:
+    """One line per point: closest 3-D approach (horizontal, vertical there) and the distance
+    when the vehicle sent MISSION_ITEM_REACHED for its seq (from `reached_wall`: seq -> time)."""
+    lines = []
+    for i, ((lat, lon, alt, radius), seq) in enumerate(zip(points, seqs)):
+        best = min(samples, key=lambda s: dist3d_m(s, lat, lon, alt))
+        h, v = distance_m(best[1], best[2], lat, lon), best[3] - alt
+        line = (f"wp{i} (seq {seq}): radius {radius} m, closest {dist3d_m(best, lat, lon, alt):.2f}"
+                f" m (horizontal {h:.2f}, vertical {v:+.2f})")
+        t = reached_wall.get(seq)
+        if t is not None:
+            at = min(samples, key=lambda s: abs(s[0] - t))
+            line += (f"; at MISSION_ITEM_REACHED: {dist3d_m(at, lat, lon, alt):.2f} m "
+                     f"(alt {at[3]:.1f} m)")
+        else:
+            line += "; no MISSION_ITEM_REACHED"
+        lines.append(line)
+    return lines
+
+
+def flight_budget_s(points_ne_alt: list[tuple[float, float, float]], speed_mps: float,
+                    factor: float = 2.5, extra_s: float = 120.0) -> float:
+    """A generous simulated-time budget for flying home -> points -> (home): straight legs at
+    `speed_mps` times `factor` (detours around zones, climbs to flight levels) plus `extra_s`
+    for takeoff, landing and accelerations."""
+    legs = 0.0
+    prev = (0.0, 0.0, 0.0)
+    for p in list(points_ne_alt) + [(0.0, 0.0, 0.0)]:
+        legs += math.dist(prev, p)
+        prev = p
+    return legs / speed_mps * factor + extra_s
+
+
+def px4_custom_mode_of(hb) -> int:
+    return int(hb.custom_mode)
+
+
+def is_armed(hb) -> bool:
+    return bool(hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+
+@dataclass
+class Wp:
+    """A waypoint for a MAVSDK MissionItem, in metres from home."""
+
+    north_m: float
+    east_m: float
+    rel_alt_m: float
+    speed_m_s: float = float("nan")
+    fly_through: bool = False
+    radius_m: float = 3.0
+
+    def latlon(self, home) -> tuple[float, float]:
+        return offset_deg(home[0], home[1], self.north_m, self.east_m)
+
+
+def mavsdk_mission_items(home, wps: list[Wp]):
+    """MAVSDK MissionItems for the waypoints (no camera, gimbal, loiter or vehicle action)."""
+    from mavsdk.plugins.mission import MissionItem
+
+    items = []
+    for w in wps:
+        lat, lon = w.latlon(home)
+        items.append(MissionItem(
+            latitude_deg=lat, longitude_deg=lon, relative_altitude_m=w.rel_alt_m,
+            speed_m_s=w.speed_m_s, is_fly_through=w.fly_through, acceptance_radius_m=w.radius_m,
+            camera_action=MissionItem.CameraAction.NONE,
+            vehicle_action=MissionItem.VehicleAction.NONE,
+        ))
+    return items
+
+
+def wait_landed_disarmed(telemetry, timeout_s: float, what: str = "landed and disarmed") -> None:
+    """MAVSDK: landed_state ON_GROUND, in_air False and armed False, within timeout_s wall."""
+    from mavsdk.plugins.telemetry import LandedState
+
+    def done():
+        return (telemetry.landed_state() == LandedState.ON_GROUND and not telemetry.in_air()
+                and not telemetry.armed())
+
+    try:
+        wait_until(done, timeout_s, what)
+    except AssertionError as e:
+        raise AssertionError(
+            f"{e}: landed_state {telemetry.landed_state().name}, in_air {telemetry.in_air()}, "
+            f"armed {telemetry.armed()}, flight_mode {telemetry.flight_mode().name}, "
+            f"position {telemetry.position()}"
+        ) from None
+
+
+def statustexts(rec: Recorder) -> list[str]:
+    return [m.text for m in rec.all("STATUSTEXT")]
+
+
+def dump_timeline(rec: Recorder, home, path: str) -> None:
+    """Debugging aid (HEXPILOT_TEST_DUMP=file): mission events and positions in arrival order,
+    positions as north/east/up metres from home."""
+    lat0, lon0, _ = home
+    events = []
+    for t in ("MISSION_ITEM_REACHED", "MISSION_CURRENT", "STATUSTEXT", "COMMAND_ACK",
+              "HEARTBEAT", "EXTENDED_SYS_STATE", "GLOBAL_POSITION_INT"):
+        events += rec.all(t)
+    events.sort(key=lambda m: m._wall)
+    k = math.cos(math.radians(lat0)) * 111_320.0
+    with open(path, "w") as f:
+        last = {}
+        for m in events:
+            ty = m.get_type()
+            if ty == "GLOBAL_POSITION_INT":
+                line = (f"{m.time_boot_ms / 1e3:9.2f} POS n {(m.lat / 1e7 - lat0) * 111_320:8.2f}"
+                        f" e {(m.lon / 1e7 - lon0) * k:8.2f} up {m.relative_alt / 1e3:6.2f}"
+                        f" v {math.hypot(m.vx, m.vy) / 100:5.2f}")
+            else:
+                d = {k2: v for k2, v in m.to_dict().items() if k2 != "mavpackettype"}
+                line = f"          {ty} {d}"
+                if last.get(ty) == line:
+                    continue
+                last[ty] = line
+            f.write(line + "\n")
