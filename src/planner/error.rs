@@ -62,13 +62,15 @@ pub enum PlanError {
     },
     /// No flyable path exists for a leg.
     #[error(
-        "leg {leg}: no flyable path to the goal ({expansions} states searched); zones or speed limits close it off"
+        "leg {leg}: no flyable path to the goal ({expansions} states searched, {speed_rejects} maneuvers refused by speed limits); zones or flight levels close it off"
     )]
     Unreachable {
         /// Leg number.
         leg: usize,
         /// Expanded states.
         expansions: u32,
+        /// Geometrically legal maneuvers refused by speed limits.
+        speed_rejects: u32,
     },
     /// The search budget ran out.
     #[error(

@@ -172,11 +172,38 @@ pub fn plan_on_lattice(
         let limits = Limits::for_leg(cfg, g.speed_max_mps.unwrap_or(cfg.straight_max_mps));
         let last = k + 1 == goals.len();
         let target = last.then(|| Interval::new(limits.straight.lo, limits.straight.lo));
+        let goal_heading = g.heading_deg.map(heading_from_deg);
+        if goal == (state.cell, state.lev) && goal_heading.is_none_or(|h| h == state.heading) {
+            // Already there: an empty leg (the search would accept the start at any speed).
+            if let Some(t) = target {
+                let met = iv.intersect(t).ok_or_else(|| PlanError::SpeedInfeasible {
+                    leg,
+                    point: chain.len() - 1,
+                    constraint: format!(
+                        "already at the final waypoint at {:.1}..{:.1} m/s and cannot stop there; add a waypoint before it",
+                        iv.lo, iv.hi
+                    ),
+                })?;
+                iv = met;
+                if let Some(p) = chain.last_mut() {
+                    p.target = Some(t);
+                }
+            }
+            let goal_point = chain.len() - 1;
+            legs.push(LegInfo {
+                goal_point,
+                expansions: 0,
+                length_m: 0.0,
+                cost_units: 0,
+                item_seq: g.item_seq,
+            });
+            continue;
+        }
         let q = LegQuery {
             start: state,
             start_iv: iv,
             goal,
-            goal_heading: g.heading_deg.map(heading_from_deg),
+            goal_heading,
             target,
             table: MoveTable::new(cfg, limits),
             heuristic: cfg.heuristic,
@@ -184,7 +211,19 @@ pub fn plan_on_lattice(
             budget: cfg.max_expansions,
         };
         let path = searcher.search(lat, &q).map_err(|f| match f {
-            SearchFailure::Unreachable { expansions } => PlanError::Unreachable { leg, expansions },
+            SearchFailure::Unreachable { expansions, speed_rejects } if expansions <= 1 && speed_rejects > 0 => {
+                PlanError::SpeedInfeasible {
+                    leg,
+                    point: chain.len() - 1,
+                    constraint: format!(
+                        "start interval {:.1}..{:.1} m/s fits no maneuver limit (HEX_VS_MAX {:.1}, HEX_VT_MAX {:.1}, HEX_VP_MAX {:.1}, HEX_DEC {:.1})",
+                        iv.lo, iv.hi, cfg.straight_max_mps, cfg.turn_max_mps, cfg.pitch_max_mps, cfg.decel_mps2
+                    ),
+                }
+            }
+            SearchFailure::Unreachable { expansions, speed_rejects } => {
+                PlanError::Unreachable { leg, expansions, speed_rejects }
+            }
             SearchFailure::OverBudget { .. } => PlanError::OverBudget { leg, budget: q.budget },
         })?;
         let first = chain.len();
@@ -204,6 +243,7 @@ pub fn plan_on_lattice(
             goal_point: chain.len() - 1,
             expansions: path.expansions,
             length_m,
+            cost_units: path.cost,
             item_seq: g.item_seq,
         });
         state = *path.states.last().expect("a path has at least its start");
@@ -306,6 +346,16 @@ fn finish(
         }
         SpeedAlgorithm::Faithful => chain.iter().map(|c| c.search_iv).collect(),
     };
+    if let Some(i) = ivs.iter().position(|iv| iv.lo > iv.hi + 1e-9) {
+        return Err(PlanError::SpeedInfeasible {
+            leg: leg_of(i),
+            point: i,
+            constraint: format!(
+                "back-propagation left an empty interval {:.2}..{:.2} m/s (HEX_SPEED_ALG = 1; use 0)",
+                ivs[i].lo, ivs[i].hi
+            ),
+        });
+    }
     let speeds: Vec<f64> = ivs.iter().map(|i| i.hi).collect();
     let steps: Vec<Step> = chain.iter().map(|c| c.step).collect();
     check_profile(&speeds, &steps, dy, 1e-6).map_err(|(i, what)| PlanError::SpeedInfeasible {

@@ -80,6 +80,8 @@ pub struct LegInfo {
     pub expansions: u32,
     /// Path length of the leg, m.
     pub length_m: f64,
+    /// A* path cost in integer cost units (`moves::COST_UNIT` per cell spacing).
+    pub cost_units: u32,
     /// The mission item the leg flies to, if planned from items.
     pub item_seq: Option<u16>,
 }

@@ -100,6 +100,8 @@ pub enum SearchFailure {
     Unreachable {
         /// Expanded states.
         expansions: u32,
+        /// Geometrically legal moves rejected by the speed limits.
+        speed_rejects: u32,
     },
     /// The budget was exhausted.
     OverBudget {
@@ -180,8 +182,16 @@ impl Searcher {
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
         self.queue.reset(f0);
         self.queue.push(f0, 0, start_id);
-        let mut ctx =
-            Ctx { lat, q, heur, epoch, nlev, target: q.target.map(Sq::from_iv), expansions: 0 };
+        let mut ctx = Ctx {
+            lat,
+            q,
+            heur,
+            epoch,
+            nlev,
+            target: q.target.map(Sq::from_iv),
+            expansions: 0,
+            speed_rejects: std::cell::Cell::new(0),
+        };
         while let Some((g, id)) = self.queue.pop() {
             let n = Node::load(&self.nodes[id as usize]);
             if n.tag >> 8 != epoch || n.tag & CLOSED != 0 || n.g != g {
@@ -198,7 +208,10 @@ impl Searcher {
             }
             self.expand(&ctx, s, n);
         }
-        Err(SearchFailure::Unreachable { expansions: ctx.expansions })
+        Err(SearchFailure::Unreachable {
+            expansions: ctx.expansions,
+            speed_rejects: ctx.speed_rejects.get(),
+        })
     }
 
     fn expand(&mut self, c: &Ctx, s: State, n: Node) {
@@ -212,11 +225,15 @@ impl Searcher {
         let par = h & 1;
         let (dq, dr) = STEP[h];
         // Straight.
-        if mask >> h & 1 != 0
-            && let Some(iv2) = t.straight(iv, par)
-        {
-            let hx = Hex::new(hex.q + dq, hex.r + dr);
-            self.relax(c, (lat.step(s.cell, h), s.lev, h), hx, n.g + t.cost_s[par], iv2, 0);
+        if mask >> h & 1 != 0 {
+            match t.straight(iv, par) {
+                Some(iv2) => {
+                    let hx = Hex::new(hex.q + dq, hex.r + dr);
+                    let to = (lat.step(s.cell, h), s.lev, h);
+                    self.relax(c, to, hx, n.g + t.cost_s[par], iv2, 0);
+                }
+                None => c.reject(),
+            }
         }
         // Turn + Straight.
         for mv in 1..=6u8 {
@@ -226,34 +243,42 @@ impl Searcher {
             if mask >> h2 & 1 == 0 {
                 continue;
             }
-            let Some(iv2) = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1)) else { continue };
+            let Some(iv2) = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1)) else {
+                c.reject();
+                continue;
+            };
             let (dq2, dr2) = STEP[h2];
             let hx = Hex::new(hex.q + dq2, hex.r + dr2);
             self.relax(c, (lat.step(s.cell, h2), s.lev, h2), hx, n.g + t.cost_s[h2 & 1], iv2, mv);
         }
         // Pitch + Straight.
         for mv in 7..=8u8 {
-            let dl = MOVES[mv as usize].1;
-            let lev2 = s.lev as i32 + dl;
+            let lev2 = s.lev as i32 + MOVES[mv as usize].1;
             if lev2 < 0 || lev2 >= c.nlev as i32 {
                 continue;
             }
             let lev2 = lev2 as usize;
             let mask2 = u32::from(lat.masks[s.cell * c.nlev + lev2]);
-            let Some(iv2) = iv.meet(t.lim_p).and_then(|it| t.straight(it, par)) else { continue };
-            if t.mode == VehicleMode::Vtol {
-                if mask2 >> h & 1 != 0 {
-                    let hx = Hex::new(hex.q + dq, hex.r + dr);
-                    let cost = n.g + t.cost_p[0] + t.cost_s[par];
-                    self.relax(c, (lat.step(s.cell, h), lev2, h), hx, cost, iv2, mv);
+            let (to, hx, cost) = if t.mode == VehicleMode::Vtol {
+                if mask2 >> h & 1 == 0 {
+                    continue;
                 }
-            } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
+                let to = (lat.step(s.cell, h), lev2, h);
+                (to, Hex::new(hex.q + dq, hex.r + dr), n.g + t.cost_p[0] + t.cost_s[par])
+            } else {
+                if mask >> h & 1 == 0 || mask2 >> h & 1 == 0 {
+                    continue;
+                }
                 let c1 = lat.step(s.cell, h);
-                if u32::from(lat.masks[c1 * c.nlev + lev2]) >> h & 1 != 0 {
-                    let hx = Hex::new(hex.q + 2 * dq, hex.r + 2 * dr);
-                    let cost = n.g + t.cost_p[par] + t.cost_s[par];
-                    self.relax(c, (lat.step(c1, h), lev2, h), hx, cost, iv2, mv);
+                if u32::from(lat.masks[c1 * c.nlev + lev2]) >> h & 1 == 0 {
+                    continue;
                 }
+                let to = (lat.step(c1, h), lev2, h);
+                (to, Hex::new(hex.q + 2 * dq, hex.r + 2 * dr), n.g + t.cost_p[par] + t.cost_s[par])
+            };
+            match iv.meet(t.lim_p).and_then(|it| t.straight(it, par)) {
+                Some(iv2) => self.relax(c, to, hx, cost, iv2, mv),
+                None => c.reject(),
             }
         }
     }
@@ -352,9 +377,15 @@ struct Ctx<'a> {
     nlev: usize,
     target: Option<Sq>,
     expansions: u32,
+    speed_rejects: std::cell::Cell<u32>,
 }
 
 impl Ctx<'_> {
+    #[inline]
+    fn reject(&self) {
+        self.speed_rejects.set(self.speed_rejects.get().wrapping_add(1));
+    }
+
     #[inline]
     fn is_goal(&self, cell: usize, lev: usize, h: usize) -> bool {
         cell == self.q.goal.0 && lev == self.q.goal.1 && self.q.goal_heading.is_none_or(|g| g == h)
