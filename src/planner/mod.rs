@@ -6,10 +6,12 @@
 //! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
 //! from a file). `cli::run_plan` is the shell for `hexpilot plan`. See `docs/planner.md`.
 
+pub mod cli;
 pub mod config;
 pub mod error;
 pub mod heuristic;
 pub mod hex;
+pub mod json;
 pub mod lattice;
 pub mod mission;
 pub mod moves;
@@ -18,6 +20,7 @@ pub mod queue;
 pub mod route;
 pub mod search;
 pub mod speed;
+pub mod svg;
 pub mod zones;
 
 pub use config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
