@@ -85,6 +85,12 @@ impl HeliSim {
         }
     }
 
+    /// Brings the rotor to nominal speed at once (an armed vehicle that has finished spooling;
+    /// smoothing and tests start from here).
+    pub fn spin_up(&mut self) {
+        self.model.set_rotor_speed(1.0);
+    }
+
     /// Advances by `duration` (whole physics steps; the remainder carries over).
     pub fn step(&mut self, cmd: &Command, duration: SimDuration) -> Result<(), SimError> {
         let total = self.carry_us + duration.as_micros();

@@ -1,1 +1,129 @@
-//! smoothing (under construction).
+//! Trajectory smoothing (paper §3.3): fly the closed-loop helicopter model over a reference
+//! path with a large time step and no disturbances, and record the trajectory it flies and its
+//! deviation from the plan.
+//!
+//! The run starts at the path's first point — resting on the ground (rotor already spun up)
+//! when that point is at or below home level, otherwise hovering — and follows the path until
+//! the last point is passed within its acceptance radius, or a time limit of
+//! `2 × planned duration + 120 s` is hit (then `finished` is false).
+
+pub mod cli;
+pub mod geometry;
+pub mod svg;
+pub mod traj_json;
+
+use crate::control::Gains;
+use crate::dynamics::{Airframe, SimConfig};
+use crate::guidance::{Command, HeliSim, RefPath};
+use crate::time::SimTime;
+use nalgebra::Vector3;
+
+/// One sample of the smoothed trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrajSample {
+    /// Time since the start of the run, s.
+    pub t_s: f64,
+    /// Position, NED relative to home, m.
+    pub pos_ned_m: Vector3<f64>,
+    /// Velocity, NED, m/s.
+    pub vel_ned_mps: Vector3<f64>,
+    /// Roll, rad.
+    pub roll_rad: f64,
+    /// Pitch, rad.
+    pub pitch_rad: f64,
+    /// Yaw, rad (0 = north, positive east).
+    pub yaw_rad: f64,
+    /// Distance from the planned polyline (segments around the current target), m.
+    pub deviation_m: f64,
+}
+
+/// The smoothed trajectory and its statistics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SmoothResult {
+    /// One sample per step, starting with the initial state at t = 0.
+    pub samples: Vec<TrajSample>,
+    /// Largest deviation from the planned polyline, m.
+    pub max_cross_track_m: f64,
+    /// Duration of the smoothed flight, s.
+    pub duration_s: f64,
+    /// Whether every point was passed (false: the time limit was hit).
+    pub finished: bool,
+}
+
+/// Why smoothing failed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SmoothError {
+    /// The step is not in (0, 0.2] s.
+    #[error(
+        "smoothing refused: step {step_s} s is outside (0, 0.2] s; use e.g. 0.02 s (HSIM_SMOOTH_DT)"
+    )]
+    BadStep {
+        /// The step given, s.
+        step_s: f64,
+    },
+    /// The closed loop failed.
+    #[error("smoothing failed: {0}")]
+    Sim(#[from] crate::guidance::SimError),
+    /// Writing an output failed.
+    #[error("could not write {path}: {reason}; check the directory exists and is writable")]
+    Write {
+        /// The file.
+        path: String,
+        /// The I/O error.
+        reason: String,
+    },
+}
+
+/// Smooths `path` with `airframe` and `gains` at time step `step_s` (seconds).
+pub fn smooth(
+    path: &RefPath,
+    airframe: &Airframe,
+    gains: &Gains,
+    step_s: f64,
+) -> Result<SmoothResult, SmoothError> {
+    if !(step_s > 0.0 && step_s <= 0.2) {
+        return Err(SmoothError::BadStep { step_s });
+    }
+    let step_us = (step_s * 1e6).round() as u64;
+    let cfg = SimConfig {
+        physics_rate_hz: (1e6 / step_us as f64).round().max(1.0) as u32,
+        ..SimConfig::calm()
+    };
+    let start = path.points()[0].pos_ned_m;
+    let mut sim = HeliSim::new(*airframe, *gains, cfg, 0, start);
+    sim.spin_up();
+    let cmd = Command::FollowPath { path, start: SimTime::ZERO };
+    let limit_s = 2.0 * path.duration_s() + 120.0;
+    let max_steps = (limit_s / sim.physics_step_us() as f64 * 1e6).ceil() as usize;
+    let mut samples = Vec::with_capacity(max_steps.min(4_000_000) / 2 + 16);
+    let mut max_dev: f64 = 0.0;
+    samples.push(sample(&sim, path, &mut max_dev));
+    let mut finished = false;
+    for _ in 0..max_steps {
+        sim.step_n(&cmd, 1)?;
+        samples.push(sample(&sim, path, &mut max_dev));
+        if sim.progress().path.finished {
+            finished = true;
+            break;
+        }
+    }
+    let duration_s = sim.now().as_secs_f64();
+    Ok(SmoothResult { samples, max_cross_track_m: max_dev, duration_s, finished })
+}
+
+fn sample(sim: &HeliSim, path: &RefPath, max_dev: &mut f64) -> TrajSample {
+    let s = sim.true_state();
+    let (roll, pitch, yaw) = s.euler_rad();
+    let target = sim.progress().path.target_index;
+    let dev = geometry::distance_to_path_near(path, target, &s.pos_ned_m);
+    *max_dev = max_dev.max(dev);
+    TrajSample {
+        t_s: sim.now().as_secs_f64(),
+        pos_ned_m: s.pos_ned_m,
+        vel_ned_mps: s.vel_ned_mps,
+        roll_rad: roll,
+        pitch_rad: pitch,
+        yaw_rad: yaw,
+        deviation_m: dev,
+    }
+}

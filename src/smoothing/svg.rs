@@ -1,0 +1,66 @@
+//! An SVG picture of the plan, the smoothed trajectory and the zones (north up, east right).
+
+use std::fmt::Write;
+
+/// Image width, px.
+const WIDTH_PX: f64 = 1000.0;
+/// Margin around the drawing, px.
+const MARGIN_PX: f64 = 20.0;
+
+/// The SVG text: zones (NED polylines of (north, east) in m) filled red, the plan dashed blue
+/// with its points, the trajectory in black.
+pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f64)>]) -> String {
+    let all = plan_ne.iter().chain(traj_ne).chain(zones.iter().flatten());
+    let (mut n0, mut n1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(n, e) in all {
+        (n0, n1, e0, e1) = (n0.min(n), n1.max(n), e0.min(e), e1.max(e));
+    }
+    if n0 > n1 {
+        (n0, n1, e0, e1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (e1 - e0).max(n1 - n0).max(1.0);
+    let height = (n1 - n0) * scale + 2.0 * MARGIN_PX;
+    let xy = |n: f64, e: f64| ((e - e0) * scale + MARGIN_PX, (n1 - n) * scale + MARGIN_PX);
+    let points = |pts: &[(f64, f64)]| {
+        let mut s = String::new();
+        for &(n, e) in pts {
+            let (x, y) = xy(n, e);
+            let _ = write!(s, "{x:.1},{y:.1} ");
+        }
+        s
+    };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{WIDTH_PX:.0}" height="{height:.0}" viewBox="0 0 {WIDTH_PX:.0} {height:.0}">"#
+    );
+    let _ = writeln!(out, r##"<rect width="100%" height="100%" fill="#ffffff"/>"##);
+    for z in zones {
+        let _ = writeln!(
+            out,
+            r##"<polygon points="{}" fill="#e04040" fill-opacity="0.35" stroke="#a00000"/>"##,
+            points(z)
+        );
+    }
+    let _ = writeln!(
+        out,
+        r##"<polyline points="{}" fill="none" stroke="#2060d0" stroke-width="2" stroke-dasharray="6,4"/>"##,
+        points(plan_ne)
+    );
+    for &(n, e) in plan_ne {
+        let (x, y) = xy(n, e);
+        let _ = writeln!(out, r##"<circle cx="{x:.1}" cy="{y:.1}" r="2.5" fill="#2060d0"/>"##);
+    }
+    let _ = writeln!(
+        out,
+        r##"<polyline points="{}" fill="none" stroke="#000000" stroke-width="1.5"/>"##,
+        points(traj_ne)
+    );
+    let _ = writeln!(
+        out,
+        r##"<text x="{MARGIN_PX}" y="14" font-family="sans-serif" font-size="12">plan (blue, dashed), smoothed trajectory (black), zones (red); 1 px = {:.2} m</text>"##,
+        1.0 / scale
+    );
+    out.push_str("</svg>\n");
+    out
+}
