@@ -19,6 +19,13 @@ enum Command {
     /// Start a vehicle: MAVLink on UDP like PX4 SITL (GCS link 18570+N → 14550, API link
     /// 14580+N → 14540+N).
     Run(cli::run::RunArgs),
+    /// Plan a `.plan` / `.waypoints` mission on the honeycomb (JSON and SVG out).
+    Plan(cli::files::PlanArgs),
+    /// Plan and smooth a mission through the helicopter model (trajectory JSON and SVG out).
+    Smooth(cli::files::SmoothArgs),
+    /// Fly a whole mission headless, takeoff to landing; exit 0 only if it completed outside
+    /// every no-flight zone.
+    Fly(cli::fly::FlyArgs),
 }
 
 /// Parses the command line; `hexpilot --help` also shows every `run` option (the command users
@@ -37,6 +44,9 @@ fn main() -> ExitCode {
     cli::init_tracing();
     let result = match cli.cmd {
         Command::Run(args) => cli::run::run(args),
+        Command::Plan(args) => cli::files::plan(args),
+        Command::Smooth(args) => cli::files::smooth(args),
+        Command::Fly(args) => cli::fly::fly(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

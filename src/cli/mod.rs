@@ -1,4 +1,6 @@
 //! Subcommand implementations (the binary's thin shell over the library).
+pub mod files;
+pub mod fly;
 pub mod run;
 
 /// Logs to stderr; `RUST_LOG` overrides the default `info` level.

@@ -54,7 +54,10 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), PlanCliError> {
 ///
 /// # Errors
 /// [`PlanCliError`] naming the file, the planning failure or the output path.
-#[expect(clippy::disallowed_methods, reason = "the CLI reports its own wall time (stats contract key)")]
+#[expect(
+    clippy::disallowed_methods,
+    reason = "the CLI reports its own wall time (stats contract key)"
+)]
 pub fn run_plan(
     input: &Path,
     lookup: &dyn Fn(&str) -> Option<f64>,

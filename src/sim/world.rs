@@ -128,6 +128,16 @@ impl SimWorld {
         &self.params
     }
 
+    /// The vehicle's true position (not the noisy sensed one), NED m from home.
+    pub fn true_pos_ned_m(&self) -> nalgebra::Vector3<f64> {
+        self.flight.true_pos_ned_m()
+    }
+
+    /// The largest path cross-track error seen so far, m.
+    pub fn max_cross_track_m(&self) -> f64 {
+        self.max_cross_track_m
+    }
+
     /// The stored mission and fence.
     pub fn missions(&self) -> &MissionStore {
         &self.missions

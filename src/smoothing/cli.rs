@@ -31,7 +31,10 @@ pub struct SmoothJob<'a> {
 
 /// Smooths `path`, then writes `traj.json` to `out_json` and the SVG to `out_svg` (each if
 /// given, atomically). Returns the result and the measured smoothing time in ms.
-#[expect(clippy::disallowed_methods, reason = "the CLI reports its own wall time (stats contract key)")]
+#[expect(
+    clippy::disallowed_methods,
+    reason = "the CLI reports its own wall time (stats contract key)"
+)]
 pub fn write_outputs(
     path: &RefPath,
     job: &SmoothJob,

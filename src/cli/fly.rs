@@ -1,0 +1,329 @@
+//! `hexpilot fly FILE`: fly a whole `.plan` / `.waypoints` mission headless, from takeoff to
+//! landing, through the same vehicle a ground station talks to (commands go in as MAVLink,
+//! telemetry is encoded as it would be on a link). Exits 0 only if the mission completed
+//! without the vehicle entering a no-flight zone.
+
+use super::files::{params_from, zone_outlines};
+use super::run::DEFAULT_PARAMS;
+use anyhow::{Context, Result, anyhow, bail};
+use clap::Args;
+use hexpilot::geo::LocalFrame;
+use hexpilot::link::tlog::TlogWriter;
+use hexpilot::mission::item::MissionKind;
+use hexpilot::mission::store::MissionStore;
+use hexpilot::mission_file::MissionFile;
+use hexpilot::planner::zones::ZoneNe;
+use hexpilot::protocol::MavId;
+use hexpilot::protocol::codec::{Decoded, Encoder};
+use hexpilot::sim::outbound::{LinkId, Outbound, Payload};
+use hexpilot::sim::world::{SimWorld, WorldConfig};
+use hexpilot::telemetry::scheduler::LinkProfile;
+use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::vehicle::MissionState;
+use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult};
+use nalgebra::Vector3;
+use std::io::BufWriter;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The pseudo ground station the headless run commands from.
+const GCS: MavId = MavId { system_id: 255, component_id: 190 };
+/// Simulated time per loop iteration.
+const CHUNK: SimDuration = SimDuration::from_millis(20);
+
+/// Options of `hexpilot fly`.
+#[derive(Debug, Args)]
+pub struct FlyArgs {
+    /// A QGroundControl `.plan` or `QGC WPL 110` `.waypoints` mission.
+    pub file: PathBuf,
+    /// `max` (as fast as the CPU allows) or a factor over real time.
+    #[arg(long, default_value = "max")]
+    pub speedup: String,
+    /// Parameter file (QGroundControl .params format) over the built-in defaults.
+    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
+    pub params: PathBuf,
+    /// Write a JSON report: items reached, distance, cross-track, wall time, speedup.
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
+    /// Record the telemetry stream as a .tlog (readable by pymavlink's mavlogdump.py).
+    #[arg(long, value_name = "FILE")]
+    pub tlog: Option<PathBuf>,
+    /// Draw the mission, the flown track and the zones.
+    #[arg(long, value_name = "FILE")]
+    pub svg: Option<PathBuf>,
+    /// Give up after this much simulated time, s.
+    #[arg(long, default_value_t = 7200.0)]
+    pub max_sim_s: f64,
+}
+
+/// What the flight did.
+#[derive(Debug, Default, serde::Serialize)]
+struct Report {
+    mission: String,
+    completed: bool,
+    zone_violations: u64,
+    items: Vec<ItemReached>,
+    distance_m: f64,
+    max_cross_track_m: f64,
+    sim_s: f64,
+    wall_s: f64,
+    speedup: f64,
+    messages_encoded: u64,
+}
+
+#[derive(Debug, serde::Serialize)]
+struct ItemReached {
+    seq: u16,
+    t_s: f64,
+}
+
+fn command(cmd: MavCmd, p: [f32; 7]) -> Decoded {
+    Decoded::Message {
+        from: GCS,
+        msg: Box::new(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+            param1: p[0],
+            param2: p[1],
+            param3: p[2],
+            param4: p[3],
+            param5: p[4],
+            param6: p[5],
+            param7: p[6],
+            command: cmd,
+            target_system: 1,
+            target_component: 1,
+            confirmation: 0,
+        })),
+    }
+}
+
+/// The world for a mission file: its home, items and fence, one link for telemetry.
+fn world_for(file: &MissionFile, params: hexpilot::params::ParamStore) -> Result<SimWorld> {
+    let mut missions = MissionStore::new();
+    missions
+        .replace(MissionKind::Fence, file.fence_items.clone())
+        .map_err(|e| anyhow!("fence: {e}"))?;
+    missions
+        .replace(MissionKind::Mission, file.items.clone())
+        .map_err(|e| anyhow!("mission: {e}"))?;
+    Ok(SimWorld::new(WorldConfig {
+        own: MavId { system_id: 1, component_id: 1 },
+        home: file.home,
+        links: vec![LinkProfile::Normal],
+        params,
+        missions,
+    }))
+}
+
+/// `hexpilot fly`.
+pub fn fly(args: FlyArgs) -> Result<()> {
+    let pace = match args.speedup.as_str() {
+        "max" => None,
+        s => match s.parse::<f64>() {
+            Ok(x) if x.is_finite() && x > 0.0 => Some(x),
+            _ => bail!("--speedup {s:?} must be `max` or a positive number"),
+        },
+    };
+    let params = params_from(&args.params)?;
+    let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
+    let world = world_for(&file, params)?;
+    let mut run = Flight::new(world, &file, &args)?;
+    run.start()?;
+    let report = run.fly(pace, args.max_sim_s);
+    run.finish(report, &args)
+}
+
+struct Flight {
+    world: SimWorld,
+    zones: Vec<ZoneNe>,
+    encoder: Encoder,
+    tlog: Option<TlogWriter<BufWriter<std::fs::File>>>,
+    out: Vec<Outbound>,
+    report: Report,
+    track_ne: Vec<(f64, f64)>,
+    waypoints_ne: Vec<(f64, f64)>,
+}
+
+impl Flight {
+    fn new(world: SimWorld, file: &MissionFile, args: &FlyArgs) -> Result<Self> {
+        let frame = LocalFrame::new(file.home);
+        let tlog = match &args.tlog {
+            Some(p) => Some(TlogWriter::new(
+                BufWriter::new(
+                    std::fs::File::create(p)
+                        .with_context(|| format!("creating --tlog {}", p.display()))?,
+                ),
+                1_767_225_600_000_000, // 2026-01-01T00:00:00Z: a fixed epoch keeps logs reproducible
+            )),
+            None => None,
+        };
+        let waypoints_ne = file
+            .items
+            .iter()
+            .filter(|i| i.has_position() && i.x != 0)
+            .map(|i| frame.to_ne_m(i.lat_deg(), i.lon_deg()))
+            .collect();
+        Ok(Self {
+            zones: ZoneNe::from_fence(&file.fence, &frame)
+                .into_iter()
+                .filter(|z| !z.inclusion)
+                .collect(),
+            world,
+            encoder: Encoder::new(MavId { system_id: 1, component_id: 1 }),
+            tlog,
+            out: Vec::new(),
+            report: Report { mission: args.file.display().to_string(), ..Report::default() },
+            track_ne: Vec::new(),
+            waypoints_ne,
+        })
+    }
+
+    /// Arms, then switches to Mission (MAVSDK's order); a refusal is the error.
+    fn start(&mut self) -> Result<()> {
+        let nan = f32::NAN;
+        for cmd in [
+            command(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, [1.0, 0.0, nan, nan, nan, nan, nan]),
+            command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 4.0, nan, nan, nan, nan]),
+        ] {
+            self.world.handle(LinkId(0), cmd, self.world.now(), &mut self.out);
+            let refused = self.out.iter().any(|o| {
+                matches!(&o.payload, Payload::Msg(MavMessage::COMMAND_ACK(a)) if a.result != MavResult::MAV_RESULT_ACCEPTED)
+            });
+            let texts = self.drain();
+            if refused {
+                bail!("mission refused: {}", texts.join("; "));
+            }
+        }
+        Ok(())
+    }
+
+    /// Encodes and records what the world sent; returns its STATUSTEXTs.
+    fn drain(&mut self) -> Vec<String> {
+        let now = self.world.now();
+        let mut texts = Vec::new();
+        for o in std::mem::take(&mut self.out) {
+            let frame = match &o.payload {
+                Payload::Msg(m) => {
+                    match m {
+                        MavMessage::MISSION_ITEM_REACHED(r) => self
+                            .report
+                            .items
+                            .push(ItemReached { seq: r.seq, t_s: now.as_secs_f64() }),
+                        MavMessage::STATUSTEXT(t) => {
+                            texts.push(t.text.to_str().unwrap_or("").to_string())
+                        }
+                        _ => {}
+                    }
+                    self.encoder.encode(m)
+                }
+                Payload::RawCommandAck { command, result, to } => {
+                    self.encoder.encode_command_ack(*command, *result, *to)
+                }
+            };
+            self.report.messages_encoded += 1;
+            if let Some(t) = self.tlog.as_mut()
+                && let Err(e) = t.record(now.as_micros(), &frame)
+            {
+                tracing::warn!("tlog write failed: {e}");
+                self.tlog = None;
+            }
+        }
+        for t in &texts {
+            tracing::info!(target: "hexpilot::statustext", "{t}");
+        }
+        texts
+    }
+
+    #[expect(
+        clippy::disallowed_methods,
+        reason = "the headless runner paces and reports wall time"
+    )]
+    fn fly(&mut self, pace: Option<f64>, max_sim_s: f64) -> Report {
+        let wall0 = Instant::now();
+        let limit = SimTime::ZERO + SimDuration::from_secs_f64(max_sim_s);
+        let mut last = self.world.true_pos_ned_m();
+        let mut returning = false;
+        while self.world.now() < limit {
+            let next = self.world.now() + CHUNK;
+            self.world.advance(next, &mut self.out);
+            self.drain();
+            let p = self.world.true_pos_ned_m();
+            self.observe(p, &mut last);
+            let st = self.world.state();
+            if st.mission_state == MissionState::Complete && !st.armed {
+                self.report.completed = true;
+                break;
+            }
+            if st.mission_state == MissionState::Complete && !returning {
+                // The mission ended in the air: return and land, as the MAVSDK example does.
+                returning = true;
+                let nan = f32::NAN;
+                let rtl = command(MavCmd::MAV_CMD_DO_SET_MODE, [1.0, 4.0, 5.0, nan, nan, nan, nan]);
+                self.world.handle(LinkId(0), rtl, next, &mut self.out);
+            }
+            if let Some(x) = pace {
+                let due = Duration::from_secs_f64(self.world.now().as_secs_f64() / x);
+                if let Some(wait) = due.checked_sub(wall0.elapsed()) {
+                    std::thread::sleep(wait);
+                }
+            }
+        }
+        let wall_s = wall0.elapsed().as_secs_f64();
+        let sim_s = self.world.now().as_secs_f64();
+        Report {
+            max_cross_track_m: self.world.max_cross_track_m(),
+            sim_s,
+            wall_s,
+            speedup: sim_s / wall_s.max(1e-9),
+            ..std::mem::take(&mut self.report)
+        }
+    }
+
+    fn observe(&mut self, p: Vector3<f64>, last: &mut Vector3<f64>) {
+        self.report.distance_m += (p - *last).norm();
+        *last = p;
+        if self.zones.iter().any(|z| {
+            z.alt_band_rel_m.is_none_or(|(lo, hi)| -p.z >= lo && -p.z <= hi)
+                && z.signed_distance_m((p.x, p.y)) < 0.0
+        }) {
+            self.report.zone_violations += 1;
+        }
+        if self.track_ne.last().is_none_or(|q| (q.0 - p.x).hypot(q.1 - p.y) > 2.0) {
+            self.track_ne.push((p.x, p.y));
+        }
+    }
+
+    fn finish(mut self, report: Report, args: &FlyArgs) -> Result<()> {
+        if let Some(t) = self.tlog.as_mut() {
+            t.flush().context("flushing the tlog")?;
+        }
+        if let Some(p) = &args.report {
+            let text = serde_json::to_string_pretty(&report).context("encoding the report")?;
+            hexpilot::persist::atomic_write(p, text.as_bytes())
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        if let Some(p) = &args.svg {
+            let zones = zone_outlines(&self.zones);
+            let svg = hexpilot::smoothing::svg::svg(&self.waypoints_ne, &self.track_ne, &zones);
+            hexpilot::persist::atomic_write(p, svg.as_bytes())
+                .with_context(|| format!("writing {}", p.display()))?;
+        }
+        println!(
+            "{}: {} items reached, {:.0} m flown in {:.0} s simulated ({:.2} s wall, {:.0}x), max cross-track {:.1} m, {} zone violations",
+            report.mission,
+            report.items.len(),
+            report.distance_m,
+            report.sim_s,
+            report.wall_s,
+            report.speedup,
+            report.max_cross_track_m,
+            report.zone_violations
+        );
+        if report.zone_violations > 0 {
+            bail!("the vehicle entered a no-flight zone ({} samples)", report.zone_violations);
+        }
+        if !report.completed {
+            bail!("mission did not complete within --max-sim-s {} s", args.max_sim_s);
+        }
+        Ok(())
+    }
+}
