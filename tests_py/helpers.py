@@ -1005,7 +1005,18 @@ def wait_landed_disarmed(telemetry, timeout_s: float, what: str = "landed and di
 
 
 def statustexts(rec: Recorder) -> list[str]:
-    return [m.text for m in rec.all("STATUSTEXT")]
+    """STATUSTEXT texts in order; MAVLink 2 chunks (same non-zero id) joined."""
+    out: list[str] = []
+    chunks: dict[int, list[str]] = {}
+    for m in rec.all("STATUSTEXT"):
+        if m.id == 0:
+            out.append(m.text)
+        elif m.id in chunks:
+            chunks[m.id].append(m.text)
+        else:
+            chunks[m.id] = [m.text]
+            out.append(chunks[m.id])  # type: ignore[arg-type]
+    return ["".join(t) if isinstance(t, list) else t for t in out]
 
 
 def dump_timeline(rec: Recorder, home, path: str) -> None:
@@ -1033,3 +1044,23 @@ def dump_timeline(rec: Recorder, home, path: str) -> None:
                     continue
                 last[ty] = line
             f.write(line + "\n")
+
+
+def capture(conn, msg_type: str) -> list:
+    """Every `msg_type` message the connection parses from now on, whoever reads it (a pymavlink
+    message hook: helpers that wait for other types no longer lose it)."""
+    got: list = []
+
+    def hook(_conn, m):
+        if m.get_type() == msg_type:
+            got.append(m)
+
+    conn.message_hooks.append(hook)
+    return got
+
+
+def mission_ne_alt(home, items: list[Item]) -> list[tuple[float, float, float]]:
+    """(north, east, z) metres from home of the positional items (for flight_budget_s)."""
+    k = 111_320.0 * math.cos(math.radians(home[0]))
+    return [((it.lat_deg - home[0]) * 111_320.0, (it.lon_deg - home[1]) * k, it.z)
+            for it in items if it.lat_deg or it.lon_deg]

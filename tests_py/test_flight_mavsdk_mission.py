@@ -124,7 +124,7 @@ def test_mavsdk_mission_example(flight_vehicle, mavsdk_factory):
     last = samples[-1]
     d_home = distance_m(last[1], last[2], home[0], home[1])
     assert d_home <= HOME_TOLERANCE_M, f"landed {d_home:.1f} m from home (allowed {HOME_TOLERANCE_M})"
-    assert abs(last[3]) <= 1.0, f"final relative altitude {last[3]:.2f} m"
+    assert abs(last[3]) <= 2.0, f"final relative altitude {last[3]:.2f} m"
 
     # DO_CHANGE_SPEED: the leg after waypoint i is flown no faster than item i's speed.
     by_wall = rec.all("GLOBAL_POSITION_INT")

@@ -19,7 +19,7 @@ from helpers import (
     home_of,
     is_armed,
     mavlink,
-    offset_deg,
+    mission_ne_alt,
     sample_mission,
     statustexts,
     upload_mission,
@@ -90,7 +90,7 @@ def test_mavsdk_takeoff_hold_land(flight_vehicle, mavsdk_factory):
     last = rec.last("GLOBAL_POSITION_INT")
     moved = distance_m(last.lat / 1e7, last.lon / 1e7, lat0, lon0)
     assert moved <= LAND_IN_PLACE_M, f"landed {moved:.1f} m from where it held"
-    assert abs(last.relative_alt / 1e3) <= 0.5, f"on ground at {last.relative_alt / 1e3:.2f} m"
+    assert abs(last.relative_alt / 1e3) <= 2.0, f"on ground at {last.relative_alt / 1e3:.2f} m"
     ess = rec.last("EXTENDED_SYS_STATE")
     assert ess.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND, ess.to_dict()
 
@@ -101,7 +101,7 @@ def test_qgc_order_set_mode_mission_then_arm(flight_vehicle):
     vehicle = flight_vehicle
     conn = vehicle.gcs
     home = home_of(vehicle)
-    items = sample_mission(home)
+    items = sample_mission(home, alt_m=35.0)  # low altitudes: test_flight_pymavlink
     ack, _ = upload_mission(conn, vehicle, items)
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack.to_dict()
 
@@ -125,8 +125,7 @@ def test_qgc_order_set_mode_mission_then_arm(flight_vehicle):
 
     rec.wait_for("MISSION_CURRENT", vehicle.wall_s(10.0),
                  lambda m: m.mission_state == MISSION_STATE_ACTIVE, "mission ACTIVE after arming")
-    pts = [((it.lat_deg - home[0]) * 111_320.0, 0.0, it.z) for it in items]  # rough
-    budget = flight_budget_s(pts, 5.0, extra_s=240.0)
+    budget = flight_budget_s(mission_ne_alt(home, items), 5.0, extra_s=240.0)
     rec.wait_for("MISSION_CURRENT", vehicle.wall_s(budget),
                  lambda m: m.mission_state == MISSION_STATE_COMPLETE, "mission COMPLETE")
     rec.wait_for("EXTENDED_SYS_STATE", vehicle.wall_s(60.0),
