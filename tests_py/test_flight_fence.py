@@ -11,6 +11,10 @@ from helpers import (
     BackgroundRecorder,
     Item,
     MISSION_STATE_ACTIVE,
+    PX4_MISSION_MODE,
+    Recorder,
+    command_long,
+    is_armed,
     capture,
     download_mission,
     wait_for,
@@ -215,3 +219,134 @@ def test_mission_into_zone_refused_at_upload_pymavlink(flight_vehicle):
     assert texts, "no STATUSTEXT giving the reason for the refusal"
     count, _ = download_mission(conn, vehicle)
     assert count.count == 0, f"refused mission stored: {count.count} items"
+
+
+# A waypoint walled in on all four sides (30 m thick walls; HEX_CELL_M is 20 m): not inside any
+# zone, so the upload is accepted, but no path reaches it.
+BOXED = Wp(40, 200, 30)
+WALLS_NE = [  # (north min, north max, east min, east max) relative to BOXED
+    (30, 60, -60, 60), (-60, -30, -60, 60), (-60, 60, 30, 60), (-60, 60, -60, -30),
+]
+
+
+def _walls(home):
+    out = []
+    for n0, n1, e0, e1 in WALLS_NE:
+        corners = [(n0, e0), (n0, e1), (n1, e1), (n1, e0)]
+        out.append([offset_deg(home[0], home[1], BOXED.north_m + n, BOXED.east_m + e)
+                    for n, e in corners])
+    return out
+
+
+def test_unreachable_mission_refused_at_start(flight_vehicle, mavsdk_factory):
+    """Refused at start (DENIED + STATUSTEXT) and the vehicle stays where it is: on the ground,
+    then (after a takeoff) hovering in Hold."""
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.geofence import FenceType, Geofence, GeofenceData, Point, Polygon
+    from mavsdk.plugins.mission import Mission, MissionError, MissionPlan
+    from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
+
+    vehicle = flight_vehicle
+    home = home_of(vehicle)
+    walls = _walls(home)
+    target = BOXED.latlon(home)
+    assert not any(inside_polygon(*target, w) for w in walls)
+
+    system = mavsdk_factory(mavsdk_udpin_url(vehicle)).first_autopilot(timeout_s=10.0)
+    telemetry, action, mission = Telemetry(system), Action(system), Mission(system)
+    wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
+    texts = []
+    telemetry.subscribe_status_text(lambda st, _ud=None: texts.append(st.text))
+    rec = BackgroundRecorder(vehicle.gcs, vehicle.sysid)
+    try:
+        polys = [Polygon(points=[Point(lat, lon) for lat, lon in w],
+                         fence_type=FenceType.EXCLUSION) for w in walls]
+        bounded(Geofence(system).upload_geofence, GeofenceData(polygons=polys, circles=[]),
+                timeout_s=30, what="upload_geofence")
+        bounded(mission.upload_mission, MissionPlan(mavsdk_mission_items(home, [A, BOXED])),
+                timeout_s=30, what="upload_mission (not inside any zone: accepted)")
+
+        def refused(where: str):
+            n_texts = len(texts)
+            try:
+                bounded(mission.start_mission, timeout_s=10, what="start_mission")
+            except MissionError as e:
+                wait_until(lambda: len(texts) > n_texts, 2.0, f"a STATUSTEXT ({where})")
+                return e.result, texts[n_texts:]
+            raise AssertionError(f"start_mission of an unreachable mission accepted ({where})")
+
+        # On the ground.
+        bounded(action.arm, timeout_s=10, what="arm")
+        result, why = refused("on the ground")
+        time.sleep(vehicle.wall_s(5.0, slack_s=0.2))
+        assert telemetry.landed_state() == LandedState.ON_GROUND, telemetry.landed_state()
+        assert telemetry.flight_mode() != FlightMode.MISSION, telemetry.flight_mode()
+        ground = rec.all("GLOBAL_POSITION_INT")
+        top = max(m.relative_alt / 1e3 for m in ground)
+        assert top < GROUND_NOISE_M, f"climbed to {top:.1f} m after the refused start ({why})"
+
+        # Hovering in Hold after a takeoff.
+        bounded(action.takeoff, timeout_s=10, what="takeoff")
+        wait_until(lambda: telemetry.in_air() and telemetry.flight_mode() == FlightMode.HOLD
+                   and telemetry.position().relative_altitude_m > 8.0,
+                   vehicle.wall_s(60.0), "in Hold after takeoff")
+        p0 = telemetry.position()
+        t0 = time.monotonic()
+        result_air, why_air = refused("hovering in Hold")
+        time.sleep(vehicle.wall_s(10.0, slack_s=0.0))
+        assert telemetry.flight_mode() == FlightMode.HOLD, telemetry.flight_mode()
+        hover = [m for m in rec.all("GLOBAL_POSITION_INT") if m._wall >= t0]
+        drift = max(distance_m(m.lat / 1e7, m.lon / 1e7, p0.latitude_deg, p0.longitude_deg)
+                    for m in hover)
+        vdrift = max(abs(m.relative_alt / 1e3 - p0.relative_altitude_m) for m in hover)
+        assert drift <= 3.0 and vdrift <= 1.5, \
+            f"moved {drift:.1f} m / {vdrift:.1f} m after the refused start ({why_air})"
+        bounded(action.land, timeout_s=10, what="land")
+        wait_landed_disarmed(telemetry, vehicle.wall_s(60.0))
+    finally:
+        rec.stop()
+    assert not [m for m in rec.all("MISSION_CURRENT") if m.mission_state == MISSION_STATE_ACTIVE]
+    assert result.name == "DENIED" and result_air.name == "DENIED", (result, result_air)
+
+
+def test_unreachable_mission_qgc_order(flight_vehicle):
+    """QGC's order (SET_MODE Mission, then arm) with an unreachable mission: whatever the arm
+    ACK says, the vehicle tells the truth about it (no "Armed" with a DENIED, heartbeat armed
+    bit matching the ACK) and stays on the ground."""
+    vehicle = flight_vehicle
+    conn = vehicle.gcs
+    home = home_of(vehicle)
+    vertex = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION
+    fence = [Item(vertex, mavlink.MAV_FRAME_GLOBAL, (4.0, 0, 0, 0), lat, lon, 0.0, autocontinue=0)
+             for w in _walls(home) for lat, lon in w]
+    ack, _ = upload_mission(conn, vehicle, fence, mission_type=mavlink.MAV_MISSION_TYPE_FENCE)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack.to_dict()
+    rel, nan = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, float("nan")
+    items = [Item(mavlink.MAV_CMD_NAV_TAKEOFF, rel, (0, 0, 0, nan), home[0], home[1], 30.0),
+             Item(mavlink.MAV_CMD_NAV_WAYPOINT, rel, (0, 2, 0, nan), *BOXED.latlon(home), 30.0),
+             Item(mavlink.MAV_CMD_NAV_LAND, rel, (0, 0, 0, nan), *BOXED.latlon(home), 0.0)]
+    ack, _ = upload_mission(conn, vehicle, items)
+    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack.to_dict()
+
+    conn.mav.set_mode_send(vehicle.sysid, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                           PX4_MISSION_MODE)
+    rec = Recorder(conn, vehicle.sysid)
+    rec.wait_for("HEARTBEAT", vehicle.wall_s(3.0), lambda m: m.custom_mode == PX4_MISSION_MODE,
+                 "heartbeat in Mission after SET_MODE")
+    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
+    arm = rec.wait_for("COMMAND_ACK", 2.0,
+                       lambda m: m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM, "arm ack")
+    t_ack = arm._wall
+    rec.run_for(vehicle.wall_s(5.0, slack_s=0.2))
+    texts = statustexts(rec)
+    after = [h for h in rec.all("HEARTBEAT") if h._wall > t_ack + vehicle.wall_s(1.0, 0.05)]
+    assert after, "no heartbeat after the arm ack"
+    if arm.result == mavlink.MAV_RESULT_ACCEPTED:
+        assert any("refused" in t.lower() or "denied" in t.lower() for t in texts), texts
+    else:
+        assert not any(is_armed(h) for h in after), f"arm ACK {arm.result} but heartbeat armed"
+        assert "Armed" not in texts, f"arm ACK {arm.result} but STATUSTEXT {texts}"
+    top = max(m.relative_alt / 1e3 for m in rec.all("GLOBAL_POSITION_INT"))
+    assert top < GROUND_NOISE_M, f"climbed to {top:.1f} m (arm ACK {arm.result}, {texts})"
+    ess = {m.landed_state for m in rec.all("EXTENDED_SYS_STATE")}
+    assert ess == {mavlink.MAV_LANDED_STATE_ON_GROUND}, ess
