@@ -126,6 +126,11 @@ impl Script {
                 if let Some(seq) = first_seq(op) {
                     events.push(OpEvent::Current(seq));
                 }
+                if matches!(op, Op::Follow { .. } | Op::Land { .. }) {
+                    // Guidance progress still describes the previous command until the
+                    // helicopter has flown this one for a step: judge it from the next tick.
+                    return;
+                }
             }
             let elapsed_s = now.saturating_since(self.started.unwrap_or(now)).as_secs_f64();
             if !self.op_done(heli, elapsed_s, events) {

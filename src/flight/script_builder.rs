@@ -28,6 +28,8 @@ struct Goal {
     acceptance_m: f64,
     heading_deg: Option<f64>,
     seq: Option<u16>,
+    /// Straight speed limit on the leg to this goal, m/s.
+    speed_max_mps: f64,
     /// Items reached together with this goal (speed changes, camera items after it).
     trailing: Vec<u16>,
 }
@@ -114,18 +116,23 @@ impl<'a> Builder<'a> {
                 });
             }
             NavAction::ChangeSpeed { speed_mps } => {
-                self.flush()?;
+                // Applies to the following legs; no need to stop the plan here.
                 self.speed_limit_mps = speed_mps;
-                self.ops.push(Op::Reached { seq: s.seq });
+                self.trailing_or_reached(s.seq);
             }
             NavAction::Land { at } => self.land(at, Some(s.seq))?,
             NavAction::ReturnToLaunch => self.return_home(Some(s.seq))?,
-            NavAction::NoOp => match self.pending.last_mut() {
-                Some(g) => g.trailing.push(s.seq),
-                None => self.ops.push(Op::Reached { seq: s.seq }),
-            },
+            NavAction::NoOp => self.trailing_or_reached(s.seq),
         }
         Ok(())
+    }
+
+    /// An item with nothing to fly: reached with the pending goal before it, or at once.
+    fn trailing_or_reached(&mut self, seq: u16) {
+        match self.pending.last_mut() {
+            Some(g) => g.trailing.push(seq),
+            None => self.ops.push(Op::Reached { seq }),
+        }
     }
 
     /// Climbs vertically to `alt_rel_m` above home.
@@ -144,7 +151,15 @@ impl<'a> Builder<'a> {
         heading_deg: Option<f64>,
         seq: Option<u16>,
     ) {
-        self.pending.push(Goal { pos_ned_m, acceptance_m, heading_deg, seq, trailing: Vec::new() });
+        let speed_max_mps = self.speed_limit_mps;
+        self.pending.push(Goal {
+            pos_ned_m,
+            acceptance_m,
+            heading_deg,
+            seq,
+            speed_max_mps,
+            trailing: Vec::new(),
+        });
     }
 
     /// Lands at `at` (lat, lon) or where the previous ops end.
@@ -206,7 +221,7 @@ impl<'a> Builder<'a> {
                 east_m: g.pos_ned_m.y,
                 alt_rel_m: -g.pos_ned_m.z,
                 heading_deg: g.heading_deg,
-                speed_max_mps: Some(self.speed_limit_mps),
+                speed_max_mps: Some(g.speed_max_mps),
                 item_seq: g.seq,
             })
             .collect();

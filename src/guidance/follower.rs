@@ -150,7 +150,13 @@ impl PathFollower {
         let v_b = corner_speed(path, bi, &dir, g).min(b.speed_mps);
         let to_go = (1.0 - u) * len_h;
         let brake = (v_b * v_b + 2.0 * g.brake_mps2 * to_go).sqrt();
-        let along = (planned + sched).max(g.creep_mps).min(brake);
+        let mut along = (planned + sched).max(g.creep_mps).min(brake);
+        if u_line > 1.0 {
+            // Past b without having come within its acceptance radius (an overshoot): fly back
+            // along the segment, as a position hold along-track would. Without this the creep
+            // speed and the cross-track pull balance a few metres beyond b and b is never passed.
+            along = along.min(g.pos_p_per_s * (1.0 - u_line) * len_h);
+        }
         let lateral = (foot - pos).xy() * g.cross_track_p_per_s;
         let vel = dir * along + lateral;
 
