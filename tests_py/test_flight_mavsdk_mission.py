@@ -128,10 +128,11 @@ def test_mavsdk_mission_example(flight_vehicle, mavsdk_factory):
 
     # DO_CHANGE_SPEED: the leg after waypoint i is flown no faster than item i's speed.
     by_wall = rec.all("GLOBAL_POSITION_INT")
+    legs = []
     for i in range(len(WAYPOINTS) - 1):
         t0, t1 = flight[first[i]][0], flight[first[i + 1]][0]
-        leg = [math.hypot(m.vx, m.vy) / 100.0 for m in by_wall if t0 < m._wall < t1]
-        limit = WAYPOINTS[i].speed_m_s + SPEED_TOLERANCE_MPS
-        assert leg and max(leg) <= limit, \
-            f"leg wp{i}->wp{i + 1}: max ground speed {max(leg, default=0):.1f} m/s, " \
-            f"item speed {WAYPOINTS[i].speed_m_s} m/s"
+        speeds = [math.hypot(m.vx, m.vy) / 100.0 for m in by_wall if t0 < m._wall < t1]
+        legs.append((i, WAYPOINTS[i].speed_m_s, max(speeds, default=0.0)))
+    too_fast = [f"wp{i}->wp{i + 1}: max {v:.1f} m/s, item speed {s} m/s"
+                for i, s, v in legs if v > s + SPEED_TOLERANCE_MPS]
+    assert not too_fast, "legs flown faster than DO_CHANGE_SPEED allows: " + "; ".join(too_fast)
