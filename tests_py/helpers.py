@@ -1064,3 +1064,27 @@ def mission_ne_alt(home, items: list[Item]) -> list[tuple[float, float, float]]:
     k = 111_320.0 * math.cos(math.radians(home[0]))
     return [((it.lat_deg - home[0]) * 111_320.0, (it.lon_deg - home[1]) * k, it.z)
             for it in items if it.lat_deg or it.lon_deg]
+
+
+REACHED_SLACK_M = 1.0  # sample timing around the MISSION_ITEM_REACHED instant
+
+
+def far_when_reached(samples: list[tuple], rec: Recorder,
+                     targets: list[tuple[int, float, float, float, float]]) -> list[str]:
+    """For (seq, lat, lon, rel_alt, radius) targets: a line for each whose first
+    MISSION_ITEM_REACHED arrived while the nearest-in-time position sample was farther than
+    radius + REACHED_SLACK_M (3-D), or that was never reported reached."""
+    first: dict[int, float] = {}
+    for m in rec.all("MISSION_ITEM_REACHED"):
+        first.setdefault(m.seq, m._wall)
+    bad = []
+    for seq, lat, lon, alt, radius in targets:
+        t = first.get(seq)
+        if t is None:
+            bad.append(f"seq {seq}: never reported reached")
+            continue
+        at = min(samples, key=lambda s: abs(s[0] - t))
+        d = dist3d_m(at, lat, lon, alt)
+        if d > radius + REACHED_SLACK_M:
+            bad.append(f"seq {seq}: reported reached {d:.1f} m away (radius {radius} m)")
+    return bad

@@ -6,7 +6,6 @@ ground."""
 import os
 import time
 
-from conftest import mavsdk_udpin_url
 from helpers import (
     BackgroundRecorder,
     Item,
@@ -65,7 +64,7 @@ def _upload_zone(system, polygon):
             timeout_s=30, what="upload_geofence")
 
 
-def test_zone_across_route_is_flown_around(flight_vehicle, mavsdk_factory):
+def test_zone_across_route_is_flown_around(flight_vehicle, flight_drone):
     from mavsdk.plugins.action import Action
     from mavsdk.plugins.mission import Mission, MissionPlan
     from mavsdk.plugins.telemetry import Telemetry
@@ -78,9 +77,8 @@ def test_zone_across_route_is_flown_around(flight_vehicle, mavsdk_factory):
     assert _segment_crosses(a, b, polygon) and _segment_crosses(b, home[:2], polygon)
     assert not inside_polygon(home[0], home[1], polygon)
 
-    system = mavsdk_factory(mavsdk_udpin_url(vehicle)).first_autopilot(timeout_s=10.0)
+    system = flight_drone  # connected, health_all_ok
     telemetry, action, mission = Telemetry(system), Action(system), Mission(system)
-    wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
     rec = BackgroundRecorder(vehicle.gcs, vehicle.sysid)
     try:
         set_message_rate(vehicle.gcs, vehicle, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT,
@@ -122,7 +120,7 @@ def test_zone_across_route_is_flown_around(flight_vehicle, mavsdk_factory):
     assert d_home <= 3.0, f"return ended {d_home:.1f} m from home"
 
 
-def test_mission_into_zone_refused_at_upload_mavsdk(flight_vehicle, mavsdk_factory):
+def test_mission_into_zone_refused_at_upload_mavsdk(flight_vehicle, flight_drone):
     """MAVSDK: the upload fails (the vehicle answers MAV_MISSION_INVALID_PARAM5_X), nothing is
     stored, and arming plus start_mission does not fly anywhere."""
     from mavsdk.plugins.action import Action, ActionError
@@ -135,9 +133,8 @@ def test_mission_into_zone_refused_at_upload_mavsdk(flight_vehicle, mavsdk_facto
     into = Wp(40, 90, 30)  # inside the zone
     assert inside_polygon(*into.latlon(home), polygon)
 
-    system = mavsdk_factory(mavsdk_udpin_url(vehicle)).first_autopilot(timeout_s=10.0)
+    system = flight_drone  # connected, health_all_ok
     telemetry, action, mission = Telemetry(system), Action(system), Mission(system)
-    wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
     rec = BackgroundRecorder(vehicle.gcs, vehicle.sysid)
     try:
         texts = []
@@ -238,7 +235,7 @@ def _walls(home):
     return out
 
 
-def test_unreachable_mission_refused_at_start(flight_vehicle, mavsdk_factory):
+def test_unreachable_mission_refused_at_start(flight_vehicle, flight_drone):
     """Refused at start (DENIED + STATUSTEXT) and the vehicle stays where it is: on the ground,
     then (after a takeoff) hovering in Hold."""
     from mavsdk.plugins.action import Action
@@ -252,9 +249,8 @@ def test_unreachable_mission_refused_at_start(flight_vehicle, mavsdk_factory):
     target = BOXED.latlon(home)
     assert not any(inside_polygon(*target, w) for w in walls)
 
-    system = mavsdk_factory(mavsdk_udpin_url(vehicle)).first_autopilot(timeout_s=10.0)
+    system = flight_drone  # connected, health_all_ok
     telemetry, action, mission = Telemetry(system), Action(system), Mission(system)
-    wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
     texts = []
     telemetry.subscribe_status_text(lambda st, _ud=None: texts.append(st.text))
     rec = BackgroundRecorder(vehicle.gcs, vehicle.sysid)

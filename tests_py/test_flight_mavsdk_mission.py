@@ -18,6 +18,7 @@ from helpers import (
     Wp,
     bounded,
     distance_m,
+    far_when_reached,
     dump_timeline,
     flight_budget_s,
     home_of,
@@ -119,6 +120,9 @@ def test_mavsdk_mission_example(flight_vehicle, mavsdk_factory):
     report = approach_report(samples, points, reached_wall, wp_seqs)
     assert all(f is not None for f in first), "waypoint not passed in order within its " \
         "acceptance radius:\n" + "\n".join(report)
+
+    far = far_when_reached(samples, rec, [(seq, *pt) for seq, pt in zip(wp_seqs, points)])
+    assert not far, "MISSION_ITEM_REACHED away from the waypoint: " + "; ".join(far)
 
     # The return ended on the ground at home.
     last = samples[-1]

@@ -4,7 +4,6 @@ MAVSDK takeoff -> Hold -> land (disarms by itself), and QGroundControl's mission
 
 import time
 
-from conftest import mavsdk_udpin_url
 from helpers import (
     BackgroundRecorder,
     MISSION_STATE_ACTIVE,
@@ -35,14 +34,13 @@ HOLD_SIM_S = 10.0
 LAND_IN_PLACE_M = 3.0
 
 
-def test_mavsdk_takeoff_hold_land(flight_vehicle, mavsdk_factory):
+def test_mavsdk_takeoff_hold_land(flight_vehicle, flight_drone):
     from mavsdk.plugins.action import Action
     from mavsdk.plugins.telemetry import FlightMode, LandedState, Telemetry
 
     vehicle = flight_vehicle
-    system = mavsdk_factory(mavsdk_udpin_url(vehicle)).first_autopilot(timeout_s=10.0)
+    system = flight_drone  # connected, health_all_ok
     telemetry, action = Telemetry(system), Action(system)
-    wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
     takeoff_alt = bounded(action.get_takeoff_altitude, timeout_s=10, what="get_takeoff_altitude")
     assert 2.0 <= takeoff_alt <= 100.0, f"MIS_TAKEOFF_ALT {takeoff_alt}"
 

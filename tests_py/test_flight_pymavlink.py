@@ -9,15 +9,16 @@ from helpers import (
     MISSION_STATE_ACTIVE,
     MISSION_STATE_COMPLETE,
     Recorder,
-    command_ack,
     command_long,
     distance_m,
+    far_when_reached,
     flight_budget_s,
     home_of,
     is_armed,
     mavlink,
     mission_ne_alt,
     sample_mission,
+    set_message_rate,
     statustexts,
     upload_mission,
 )
@@ -40,6 +41,7 @@ def test_pymavlink_legacy_upload_mission_start_to_landing(flight_vehicle, alt_m)
     assert served == list(range(len(items))), f"legacy requests for seqs {served}"
 
     rec = Recorder(conn, vehicle.sysid)
+    set_message_rate(conn, vehicle, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 25.0)
     command_long(conn, vehicle.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
     arm = rec.wait_for("COMMAND_ACK", 2.0,
                        lambda m: m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM, "arm ack")
@@ -73,6 +75,12 @@ def test_pymavlink_legacy_upload_mission_start_to_landing(flight_vehicle, alt_m)
             first_reached.append(m.seq)
     assert first_reached == list(range(len(items))), \
         f"MISSION_ITEM_REACHED order {first_reached}, expected every seq 0..{last_seq} in order"
+    samples = [(m._wall, m.lat / 1e7, m.lon / 1e7, m.relative_alt / 1e3)
+               for m in rec.all("GLOBAL_POSITION_INT")]
+    wps = [(seq, it.lat_deg, it.lon_deg, it.z, it.params[1]) for seq, it in enumerate(items)
+           if it.command == mavlink.MAV_CMD_NAV_WAYPOINT]
+    far = far_when_reached(samples, rec, wps)
+    assert not far, "MISSION_ITEM_REACHED away from the waypoint: " + "; ".join(far)
     landed = rec.all("GLOBAL_POSITION_INT")[-1]
     d = distance_m(landed.lat / 1e7, landed.lon / 1e7, items[-1].lat_deg, items[-1].lon_deg)
     assert d <= 3.0, f"landed {d:.1f} m from the NAV_LAND position"
