@@ -190,3 +190,42 @@ fn trimmed_hover_has_small_acceleration() {
     assert!(w.moment_frd_nm.norm() < 1e-6, "{:?}", w.moment_frd_nm);
     let _ = UnitQuaternion::<f64>::identity();
 }
+
+#[test]
+fn yaw_shortcut_equals_the_euler_yaw() {
+    for (r, p, y) in [(0.1, -0.2, 2.5), (-0.4, 0.3, -3.0), (0.0, 0.0, 0.7)] {
+        let s = RigidBodyState {
+            att_frd_to_ned: UnitQuaternion::from_euler_angles(r, p, y),
+            ..RigidBodyState::at_rest(Vector3::zeros(), 0.0)
+        };
+        assert!((s.yaw_rad() - s.euler_rad().2).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn quaternion_euler_and_heading_match_nalgebra() {
+    for (r, p, y) in [(0.1, -0.2, 2.5), (-0.4, 0.3, -3.0), (0.0, 0.0, 0.7), (1.2, 1.3, -1.0)] {
+        let q = UnitQuaternion::from_euler_angles(r, p, y);
+        let s =
+            RigidBodyState { att_frd_to_ned: q, ..RigidBodyState::at_rest(Vector3::zeros(), 0.0) };
+        let (a, b, c) = s.euler_rad();
+        let (ra, rb, rc) = q.euler_angles();
+        assert!((a - ra).abs() < 1e-12 && (b - rb).abs() < 1e-12 && (c - rc).abs() < 1e-12);
+        let (hc, hs) = s.heading_cos_sin();
+        assert!((hc - y.cos()).abs() < 1e-12 && (hs - y.sin()).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn rotation_exp_matches_axis_angle_for_small_and_large_angles() {
+    use hexpilot::dynamics::integrator::rotation_exp;
+    for v in [
+        Vector3::new(1e-4, -2e-4, 3e-4),
+        Vector3::new(0.05, 0.1, -0.12),
+        Vector3::new(0.3, -1.0, 2.0),
+    ] {
+        let a = rotation_exp(&v);
+        let b = UnitQuaternion::from_scaled_axis(v);
+        assert!((a.coords - b.coords).norm() < 1e-12, "{v:?}");
+    }
+}

@@ -104,7 +104,7 @@ fn cli_support_writes_both_files() {
     let job = SmoothJob {
         airframe: &Airframe::small_5kg(),
         gains: &Gains::default(),
-        step_s: 0.02,
+        step_s: 0.04,
         frame: &frame,
         zones_ne: &zones,
     };

@@ -14,8 +14,8 @@ use nalgebra::Vector3;
 /// planner's conservative rasterisation keeps cell centres at least half a cell from a zone,
 /// so its paths have more.
 const PLANNER_CLEARANCE_M: f64 = 5.0;
-/// Smoothing step, s (HSIM_SMOOTH_DT).
-const STEP_S: f64 = 0.02;
+/// Smoothing step, s (the HSIM_SMOOTH_DT default).
+const STEP_S: f64 = 0.04;
 const ALT_M: f64 = 40.0;
 
 fn spec() -> ProfileSpec {
@@ -80,12 +80,12 @@ fn multi_leg_hex_plan_passes_every_waypoint_on_both_airframes() {
             path.duration_s()
         );
         // The trajectory is smooth: no speed jumps between steps beyond the accel limits.
-        let jerk = r
+        let accel = r
             .samples
             .windows(2)
             .map(|w| (w[1].vel_ned_mps - w[0].vel_ned_mps).norm() / STEP_S)
             .fold(0.0, f64::max);
-        assert!(jerk < 6.0, "{name}: acceleration reached {jerk} m/s²");
+        assert!(accel < 6.0, "{name}: acceleration reached {accel} m/s²");
     }
 }
 
@@ -161,8 +161,26 @@ fn a_bad_step_is_refused_readably() {
 }
 
 #[test]
-fn a_larger_step_still_flies_the_plan() {
-    let path = plan_through(&[(300.0, 0.0), (300.0, 200.0)]);
-    let r = smooth(&path, &Airframe::default(), &Gains::default(), 0.05).expect("smooth");
-    assert_passes_every_point("dt 0.05", &path, &r);
+fn large_step_smoothing_agrees_with_the_400_hz_flight() {
+    assert_eq!(STEP_S, hexpilot::dynamics::SimConfig::default().smoothing_step_s);
+    let path = plan_through(&[(300.0, 0.0), (450.0, 259.8), (190.2, 409.8), (60.0, 80.0)]);
+    for af in [Airframe::default(), Airframe::small_5kg()] {
+        let fine = smooth(&path, &af, &Gains::default(), 0.0025).expect("400 Hz");
+        let coarse = smooth(&path, &af, &Gains::default(), STEP_S).expect("coarse");
+        assert_passes_every_point("coarse", &path, &coarse);
+        let worst = coarse
+            .samples
+            .iter()
+            .map(|s| {
+                let k = ((s.t_s / 0.0025).round() as usize).min(fine.samples.len() - 1);
+                (fine.samples[k].pos_ned_m - s.pos_ned_m).norm()
+            })
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 2.0,
+            "mass {}: {STEP_S} s smoothing departs {worst:.2} m from 400 Hz",
+            af.mass_kg
+        );
+        assert!((coarse.duration_s - fine.duration_s).abs() < 1.0);
+    }
 }

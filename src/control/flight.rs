@@ -13,7 +13,7 @@ use super::ControlError;
 use super::gains::Gains;
 use super::mixer;
 use super::pid::{Pid, PidOutput};
-use crate::dynamics::{Actuators, Airframe, GRAVITY_MPS2, RigidBodyState};
+use crate::dynamics::{Actuators, Airframe, GRAVITY_MPS2, RigidBodyState, RotorCoefficients};
 use nalgebra::{Vector2, Vector3};
 
 /// What the movement controllers should achieve.
@@ -44,16 +44,18 @@ pub struct ControlTerms {
     pub pitch: PidOutput,
     /// Yaw loop (output: rad/s²).
     pub yaw: PidOutput,
-    /// Roll setpoint from the velocity loop, rad.
-    pub roll_ref_rad: f64,
-    /// Pitch setpoint from the velocity loop, rad.
-    pub pitch_ref_rad: f64,
+    /// Roll error (setpoint from the velocity loop − measured), rad.
+    pub roll_error_rad: f64,
+    /// Pitch error (setpoint from the velocity loop − measured), rad.
+    pub pitch_error_rad: f64,
 }
 
 /// The six PIDs and the mixer for one airframe.
 #[derive(Debug, Clone)]
 pub struct FlightController {
     airframe: Airframe,
+    coeffs: RotorCoefficients,
+    tan_tilt_max: f64,
     gains: Gains,
     height: Pid,
     vel_north: Pid,
@@ -62,6 +64,24 @@ pub struct FlightController {
     pitch: Pid,
     yaw: Pid,
     terms: ControlTerms,
+}
+
+/// tan φ and tan θ of the sensed attitude, from the quaternion (ZYX Euler angles).
+#[inline]
+fn tilt_tangents(s: &RigidBodyState) -> (f64, f64) {
+    let q = &s.att_frd_to_ned;
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let tan_roll = 2.0 * (w * x + y * z) / (1.0 - 2.0 * (x * x + y * y));
+    let sin_pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0);
+    let tan_pitch = sin_pitch / (1.0 - sin_pitch * sin_pitch).sqrt().max(1e-12);
+    (tan_roll, tan_pitch)
+}
+
+/// atan(a) − atan(b) in one call: atan((a − b)/(1 + ab)), valid while both angles are within
+/// ±90° of each other's sum (tilts here are below ±60°).
+#[inline]
+fn angle_difference(tan_a: f64, tan_b: f64) -> f64 {
+    ((tan_a - tan_b) / (1.0 + tan_a * tan_b)).atan()
 }
 
 /// Angle `a` wrapped to (−π, π], rad.
@@ -75,6 +95,8 @@ impl FlightController {
     /// Controllers with zero memory for `airframe` and `gains`.
     pub fn new(airframe: Airframe, gains: Gains) -> Self {
         Self {
+            coeffs: airframe.coefficients(),
+            tan_tilt_max: gains.tilt_max_rad.tan(),
             airframe,
             gains,
             height: Pid::new(gains.height),
@@ -136,7 +158,7 @@ impl FlightController {
         {
             return Err(ControlError::NonFiniteSetpoint);
         }
-        let (roll, pitch, yaw) = sensed.euler_rad();
+        let yaw = sensed.yaw_rad();
         let rate = sensed.rate_frd_radps;
         let vel = sensed.vel_ned_mps;
         let freeze = on_ground;
@@ -150,24 +172,31 @@ impl FlightController {
             freeze,
         );
         let accel_ne = self.velocity_accel(sp, &vel, dt_s, freeze);
-        let (roll_ref, pitch_ref) = self.tilt_for(accel_ne, yaw);
-        let r = self.roll.update_with_rate(roll_ref - roll, rate.x, 0.0, dt_s, freeze);
-        let p = self.pitch.update_with_rate(pitch_ref - pitch, rate.y, 0.0, dt_s, freeze);
+        let (tan_roll_ref, tan_pitch_ref) = self.tilt_for(accel_ne, sensed.heading_cos_sin());
+        let (tan_roll, tan_pitch) = tilt_tangents(sensed);
+        let roll_err = angle_difference(tan_roll_ref, tan_roll);
+        let pitch_err = angle_difference(tan_pitch_ref, tan_pitch);
+        let r = self.roll.update_with_rate(roll_err, rate.x, 0.0, dt_s, freeze);
+        let p = self.pitch.update_with_rate(pitch_err, rate.y, 0.0, dt_s, freeze);
         let y_err = wrap_angle_rad(sp.yaw_ref_rad - yaw);
         let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
 
         let af = &self.airframe;
         let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
-        let tilt_cos = roll.cos() * pitch.cos();
-        let (collective, thrust_n) = mixer::collective(af, h.output, tilt_cos, speed_frac, body_w);
+        // cos φ·cos θ is the (3,3) element of the rotation matrix: 1 − 2(x² + y²).
+        let q = &sensed.att_frd_to_ned;
+        let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
+        let rc = &self.coeffs;
+        let (collective, thrust_n) =
+            mixer::collective(af, rc, h.output, tilt_cos, speed_frac, body_w);
         let alpha = Vector3::new(r.output, p.output, y.output);
-        let (cr, cp, ct) = mixer::moments(af, &alpha, &rate, speed_frac, thrust_n);
+        let (cr, cp, ct) = mixer::moments(af, rc, &alpha, &rate, speed_frac, thrust_n);
         self.terms.height = h;
         self.terms.roll = r;
         self.terms.pitch = p;
         self.terms.yaw = y;
-        self.terms.roll_ref_rad = roll_ref;
-        self.terms.pitch_ref_rad = pitch_ref;
+        self.terms.roll_error_rad = roll_err;
+        self.terms.pitch_error_rad = pitch_err;
         Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
             .clamped())
     }
@@ -190,14 +219,16 @@ impl FlightController {
         Vector2::new(n.output, e.output) + v * (af.linear_drag_per_s + quad)
     }
 
-    /// Roll and pitch setpoints (rad) that produce horizontal acceleration `accel_ne` at `yaw`.
-    fn tilt_for(&self, accel_ne: Vector2<f64>, yaw: f64) -> (f64, f64) {
-        let (s, c) = yaw.sin_cos();
+    /// Tangents of the roll and pitch setpoints that produce horizontal acceleration `accel_ne` at the
+    /// heading with cosine and sine `(c, s)`.
+    fn tilt_for(&self, accel_ne: Vector2<f64>, (c, s): (f64, f64)) -> (f64, f64) {
         let fwd = c * accel_ne.x + s * accel_ne.y;
         let right = -s * accel_ne.x + c * accel_ne.y;
-        let lim = self.gains.tilt_max_rad;
-        let pitch = (-fwd / GRAVITY_MPS2).atan().clamp(-lim, lim);
-        let roll = (right * pitch.cos() / GRAVITY_MPS2).atan().clamp(-lim, lim);
-        (roll, pitch)
+        // tan θ = −a_fwd/g; cos θ = 1/√(1 + tan²θ) (on the clamped angle's tangent).
+        let tan_lim = self.tan_tilt_max;
+        let tan_pitch = (-fwd / GRAVITY_MPS2).clamp(-tan_lim, tan_lim);
+        let cos_pitch = 1.0 / (1.0 + tan_pitch * tan_pitch).sqrt();
+        let tan_roll = (right * cos_pitch / GRAVITY_MPS2).clamp(-tan_lim, tan_lim);
+        (tan_roll, tan_pitch)
     }
 }

@@ -11,6 +11,46 @@ use super::param_lookup::{deg_or, value_or};
 /// Mean-square blade-section speed factor: ∫₀ᴿ(Ωr)²dr / R = (ΩR)²/3, so v_eff = ΩR/√3.
 const MEAN_SPEED_FROM_TIP: f64 = 0.577_350_269_189_625_8;
 
+/// Per-airframe constants of the hot loop, derived once from an [`Airframe`] (so stepping does
+/// no square roots or π products for them). Values equal the `Airframe` methods of the same
+/// name.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorCoefficients {
+    /// ½ρv²S of the main rotor at nominal rpm, N per unit C_L.
+    pub main_lift_per_cl_n: f64,
+    /// r.m.s. blade speed at nominal rpm, m/s.
+    pub main_blade_speed_mps: f64,
+    /// Cyclic moment per unit C_L at nominal rpm, N·m.
+    pub cyclic_moment_per_cl_nm: f64,
+    /// Tail moment per unit C_L at nominal rpm, N·m.
+    pub tail_moment_per_cl_nm: f64,
+    /// 1/√(2ρA): induced velocity per √N of thrust, m/s/√N.
+    pub induced_per_root_n: f64,
+    /// κ·(1/√(2ρA))/Ω: induced torque per N^1.5 at nominal rpm.
+    pub induced_torque_k: f64,
+    /// Profile torque at nominal rpm, N·m (scales with the speed fraction squared).
+    pub profile_torque_nm: f64,
+    /// 1/τ_d of the rotor rate damping, 1/s.
+    pub rate_damping_per_s: f64,
+    /// 1/I per body axis, 1/(kg·m²).
+    pub inv_inertia: [f64; 3],
+    /// 1/m, 1/kg.
+    pub inv_mass_per_kg: f64,
+}
+
+impl RotorCoefficients {
+    /// Main-rotor torque (see [`Airframe::main_torque_nm`]), N·m.
+    #[inline]
+    pub fn main_torque_nm(&self, thrust_n: f64, speed_frac: f64) -> f64 {
+        if speed_frac <= 1e-3 {
+            return 0.0;
+        }
+        let t = thrust_n.max(0.0);
+        self.induced_torque_k * t * t.sqrt() / speed_frac
+            + self.profile_torque_nm * speed_frac * speed_frac
+    }
+}
+
 /// Physical description of one helicopter.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Airframe {
@@ -146,6 +186,34 @@ impl Airframe {
             rate_damping_s: v("HELI_RATE_DAMP", d.rate_damping_s),
             spool_s: v("HELI_SPOOL_S", d.spool_s),
             air_density_kgpm3: v("HELI_RHO", d.air_density_kgpm3),
+        }
+    }
+
+    /// The hot-loop constants of this airframe.
+    pub fn coefficients(&self) -> RotorCoefficients {
+        let area = self.main_disk_area_m2();
+        let omega = self.main_omega_radps();
+        let c = 1.0 / (2.0 * self.air_density_kgpm3 * area).sqrt();
+        let tip = self.main_tip_speed_mps;
+        let profile_w = self.air_density_kgpm3
+            * area
+            * tip
+            * tip
+            * tip
+            * self.main_solidity
+            * self.profile_drag_cd0
+            / 8.0;
+        RotorCoefficients {
+            main_lift_per_cl_n: self.main_lift_per_cl_n(),
+            main_blade_speed_mps: self.main_blade_speed_mps(),
+            cyclic_moment_per_cl_nm: self.cyclic_moment_per_cl_nm(),
+            tail_moment_per_cl_nm: self.tail_moment_per_cl_nm(),
+            induced_per_root_n: c,
+            induced_torque_k: self.induced_factor * c / omega,
+            profile_torque_nm: profile_w / omega,
+            rate_damping_per_s: 1.0 / self.rate_damping_s.max(1e-3),
+            inv_inertia: self.inertia_kgm2.map(|i| 1.0 / i),
+            inv_mass_per_kg: 1.0 / self.mass_kg,
         }
     }
 

@@ -10,7 +10,7 @@
 //! * gravity `m·g` along NED down.
 
 use super::GRAVITY_MPS2;
-use super::airframe::Airframe;
+use super::airframe::{Airframe, RotorCoefficients};
 use super::state::{Actuators, RigidBodyState};
 use nalgebra::Vector3;
 
@@ -36,18 +36,24 @@ pub struct Wrench {
 /// `T = K·(η₀ − c√T/V)` (`K = ½ρ(sv)²S·k_a`, `V = s·v`, `η₀ = η + w/V`) this is a quadratic in
 /// `√T`, solved in closed form; the piecewise C_L (stall) is then applied at that attack angle.
 #[inline]
-pub fn main_thrust_n(af: &Airframe, eta_rad: f64, body_w_mps: f64, speed_frac: f64) -> f64 {
-    let s2 = speed_frac * speed_frac;
-    let blade_speed = (af.main_blade_speed_mps() * speed_frac).max(1e-6);
+pub fn main_thrust_n(
+    af: &Airframe,
+    rc: &RotorCoefficients,
+    eta_rad: f64,
+    body_w_mps: f64,
+    speed_frac: f64,
+) -> f64 {
+    let q = rc.main_lift_per_cl_n * speed_frac * speed_frac;
+    let blade_speed = (rc.main_blade_speed_mps * speed_frac).max(1e-6);
     let eta0 = eta_rad + (body_w_mps / blade_speed).clamp(-MAX_INFLOW_RAD, MAX_INFLOW_RAD);
-    let k = af.main_lift_per_cl_n() * s2 * af.lift_curve.slope_per_rad;
+    let k = q * af.lift_curve.slope_per_rad;
     if eta0 <= 0.0 || k <= 0.0 {
-        return af.main_lift_per_cl_n() * s2 * af.lift_curve.coefficient(eta0);
+        return q * af.lift_curve.coefficient(eta0);
     }
-    let b = k * af.induced_velocity_mps(1.0) / blade_speed;
+    let b = k * rc.induced_per_root_n / blade_speed;
     let root_t = 0.5 * (-b + (b * b + 4.0 * k * eta0).sqrt());
-    let eta = eta0 - af.induced_velocity_mps(1.0) * root_t / blade_speed;
-    af.main_lift_per_cl_n() * s2 * af.lift_curve.coefficient(eta)
+    let eta = eta0 - rc.induced_per_root_n * root_t / blade_speed;
+    q * af.lift_curve.coefficient(eta)
 }
 
 /// Computes the [`Wrench`] for `state` under actuators `act` (already clamped), rotor speed
@@ -55,6 +61,7 @@ pub fn main_thrust_n(af: &Airframe, eta_rad: f64, body_w_mps: f64, speed_frac: f
 #[inline]
 pub fn wrench(
     af: &Airframe,
+    rc: &RotorCoefficients,
     state: &RigidBodyState,
     act: &Actuators,
     speed_frac: f64,
@@ -67,16 +74,16 @@ pub fn wrench(
     let curve = &af.lift_curve;
 
     let thrust_n =
-        main_thrust_n(af, af.collective_angle_rad(act.collective), air_frd.z, speed_frac);
+        main_thrust_n(af, rc, af.collective_angle_rad(act.collective), air_frd.z, speed_frac);
 
-    let cyc = af.cyclic_moment_per_cl_nm() * s2;
+    let cyc = rc.cyclic_moment_per_cl_nm * s2;
     let sigma_x = act.cyclic_roll * af.cyclic_max_rad;
     let sigma_y = act.cyclic_pitch * af.cyclic_max_rad;
-    let tail_nm = af.tail_moment_per_cl_nm() * s2 * curve.coefficient(act.tail * af.tail_max_rad);
-    let reaction_nm = af.main_torque_nm(thrust_n, speed_frac);
+    let tail_nm = rc.tail_moment_per_cl_nm * s2 * curve.coefficient(act.tail * af.tail_max_rad);
+    let reaction_nm = rc.main_torque_nm(thrust_n, speed_frac);
     let i = &af.inertia_kgm2;
     let w = &state.rate_frd_radps;
-    let damp = speed_frac / af.rate_damping_s.max(1e-3);
+    let damp = speed_frac * rc.rate_damping_per_s;
     let moment_frd_nm = Vector3::new(
         cyc * curve.coefficient(sigma_x) - damp * i[0] * w.x,
         cyc * curve.coefficient(sigma_y) - damp * i[1] * w.y,

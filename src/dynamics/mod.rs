@@ -24,7 +24,7 @@ pub mod rng;
 pub mod sim_config;
 pub mod state;
 
-pub use airframe::Airframe;
+pub use airframe::{Airframe, RotorCoefficients};
 pub use disturbance::Disturbances;
 pub use model::HeliModel;
 pub use sim_config::SimConfig;

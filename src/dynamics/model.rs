@@ -1,6 +1,6 @@
 //! The helicopter model: rigid body + rotor state + ground, stepped with a fixed `dt`.
 
-use super::airframe::Airframe;
+use super::airframe::{Airframe, RotorCoefficients};
 use super::forces::{self, Wrench};
 use super::ground;
 use super::integrator;
@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 #[derive(Debug, Clone)]
 pub struct HeliModel {
     airframe: Airframe,
+    coeffs: RotorCoefficients,
     state: RigidBodyState,
     rotor_speed_frac: f64,
     on_ground: bool,
@@ -23,6 +24,7 @@ impl HeliModel {
     /// at or below the ground the vehicle starts resting on it. The rotor starts stopped.
     pub fn new(airframe: Airframe, state: RigidBodyState, ground_down_m: f64) -> Self {
         let mut m = Self {
+            coeffs: airframe.coefficients(),
             airframe,
             state,
             rotor_speed_frac: 0.0,
@@ -51,13 +53,28 @@ impl HeliModel {
         let k = (dt_s / self.airframe.spool_s.max(1e-3)).min(1.0);
         self.rotor_speed_frac += (target - self.rotor_speed_frac) * k;
         let af = &self.airframe;
-        let w = forces::wrench(af, &self.state, &act, self.rotor_speed_frac, wind_ned_mps);
+        let w = forces::wrench(
+            af,
+            &self.coeffs,
+            &self.state,
+            &act,
+            self.rotor_speed_frac,
+            wind_ned_mps,
+        );
         self.last_thrust_n = w.thrust_n;
         if self.on_ground && ground::stays_down(&w.force_ned_n) {
             ground::rest_on_ground(&mut self.state, self.ground_down_m);
             return w;
         }
-        integrator::step(&mut self.state, &w, af.mass_kg, &af.inertia_kgm2, dt_s);
+        let rc = &self.coeffs;
+        integrator::step(
+            &mut self.state,
+            &w,
+            rc.inv_mass_per_kg,
+            &af.inertia_kgm2,
+            &rc.inv_inertia,
+            dt_s,
+        );
         self.on_ground = ground::resolve(&mut self.state, self.ground_down_m);
         w
     }

@@ -65,7 +65,7 @@ impl Default for SimConfig {
             att_std_rad: 0.2f64.to_radians(),
             actuator_bias: 0.01,
             actuator_delay_s: 0.02,
-            smoothing_step_s: 0.02,
+            smoothing_step_s: 0.04,
         }
     }
 }

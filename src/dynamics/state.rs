@@ -26,9 +26,35 @@ impl RigidBodyState {
         }
     }
 
-    /// (roll, pitch, yaw) in rad, aerospace ZYX convention (yaw 0 = north, positive east).
+    /// (roll, pitch, yaw) in rad, aerospace ZYX convention (yaw 0 = north, positive east),
+    /// straight from the quaternion (same values as `UnitQuaternion::euler_angles`).
+    #[inline]
     pub fn euler_rad(&self) -> (f64, f64, f64) {
-        self.att_frd_to_ned.euler_angles()
+        let q = &self.att_frd_to_ned;
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+        let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+        let yaw = (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z));
+        (roll, pitch, yaw)
+    }
+
+    /// (cos ψ, sin ψ) of the heading, from the body x axis projected on the horizontal plane
+    /// (no trigonometric calls; (1, 0) when the nose points straight up or down).
+    #[inline]
+    pub fn heading_cos_sin(&self) -> (f64, f64) {
+        let q = &self.att_frd_to_ned;
+        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+        let c = 1.0 - 2.0 * (y * y + z * z);
+        let s = 2.0 * (x * y + w * z);
+        let n = (c * c + s * s).sqrt();
+        if n > 1e-9 { (c / n, s / n) } else { (1.0, 0.0) }
+    }
+
+    /// Yaw (heading) alone, rad: one atan2 instead of the three of [`Self::euler_rad`].
+    #[inline]
+    pub fn yaw_rad(&self) -> f64 {
+        let q = &self.att_frd_to_ned;
+        (2.0 * (q.w * q.k + q.i * q.j)).atan2(1.0 - 2.0 * (q.j * q.j + q.k * q.k))
     }
 
     /// Whether every component is finite.

@@ -112,7 +112,7 @@ impl HeliSim {
         if key != self.mode_key {
             self.mode_key = key;
             self.follower = PathFollower::new();
-            self.yaw_hold_rad = self.sensed.euler_rad().2;
+            self.yaw_hold_rad = self.sensed.yaw_rad();
             self.touched_down = false;
         }
         self.sensed = self.dist.sense(self.model.state());
@@ -139,7 +139,6 @@ impl HeliSim {
     /// The setpoint for a flying command, or None for fixed actuators.
     fn setpoint(&mut self, cmd: &Command) -> Option<Setpoint> {
         let pos = self.sensed.pos_ned_m;
-        let yaw = self.sensed.euler_rad().2;
         let g = &self.gains.guidance;
         match *cmd {
             Command::MotorsOff | Command::Idle => None,
@@ -149,6 +148,7 @@ impl HeliSim {
             Command::ClimbTo { pos_ned_m } => Some(self.hold(&pos_ned_m, &pos, self.yaw_hold_rad)),
             Command::FollowPath { path, start } => {
                 let t = self.now.saturating_since(start).as_secs_f64();
+                let yaw = self.sensed.yaw_rad();
                 Some(self.follower.update(path, g, &pos, yaw, t))
             }
             Command::Land { north_m, east_m } => {

@@ -16,7 +16,7 @@ use crate::control::Gains;
 use crate::dynamics::{Airframe, SimConfig};
 use crate::guidance::{Command, HeliSim, RefPath};
 use crate::time::SimTime;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 /// One sample of the smoothed trajectory.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,14 +27,17 @@ pub struct TrajSample {
     pub pos_ned_m: Vector3<f64>,
     /// Velocity, NED, m/s.
     pub vel_ned_mps: Vector3<f64>,
-    /// Roll, rad.
-    pub roll_rad: f64,
-    /// Pitch, rad.
-    pub pitch_rad: f64,
-    /// Yaw, rad (0 = north, positive east).
-    pub yaw_rad: f64,
+    /// Attitude, body FRD → NED (see [`TrajSample::euler_rad`]).
+    pub att_frd_to_ned: UnitQuaternion<f64>,
     /// Distance from the planned polyline (segments around the current target), m.
     pub deviation_m: f64,
+}
+
+impl TrajSample {
+    /// (roll, pitch, yaw), rad, aerospace ZYX (yaw 0 = north, positive east).
+    pub fn euler_rad(&self) -> (f64, f64, f64) {
+        self.att_frd_to_ned.euler_angles()
+    }
 }
 
 /// The smoothed trajectory and its statistics.
@@ -113,7 +116,6 @@ pub fn smooth(
 
 fn sample(sim: &HeliSim, path: &RefPath, max_dev: &mut f64) -> TrajSample {
     let s = sim.true_state();
-    let (roll, pitch, yaw) = s.euler_rad();
     let target = sim.progress().path.target_index;
     let dev = geometry::distance_to_path_near(path, target, &s.pos_ned_m);
     *max_dev = max_dev.max(dev);
@@ -121,9 +123,7 @@ fn sample(sim: &HeliSim, path: &RefPath, max_dev: &mut f64) -> TrajSample {
         t_s: sim.now().as_secs_f64(),
         pos_ned_m: s.pos_ned_m,
         vel_ned_mps: s.vel_ned_mps,
-        roll_rad: roll,
-        pitch_rad: pitch,
-        yaw_rad: yaw,
+        att_frd_to_ned: s.att_frd_to_ned,
         deviation_m: dev,
     }
 }

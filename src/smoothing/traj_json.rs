@@ -36,6 +36,7 @@ struct JsonDoc {
 
 fn to_json_sample(s: &TrajSample, frame: &LocalFrame) -> JsonSample {
     let geo = frame.to_geo(s.pos_ned_m);
+    let (roll, pitch, yaw) = s.euler_rad();
     JsonSample {
         t_s: s.t_s,
         lat: geo.lat_deg,
@@ -44,9 +45,9 @@ fn to_json_sample(s: &TrajSample, frame: &LocalFrame) -> JsonSample {
         vn_mps: s.vel_ned_mps.x,
         ve_mps: s.vel_ned_mps.y,
         vd_mps: s.vel_ned_mps.z,
-        roll_deg: s.roll_rad.to_degrees(),
-        pitch_deg: s.pitch_rad.to_degrees(),
-        yaw_deg: s.yaw_rad.to_degrees().rem_euclid(360.0),
+        roll_deg: roll.to_degrees(),
+        pitch_deg: pitch.to_degrees(),
+        yaw_deg: yaw.to_degrees().rem_euclid(360.0),
     }
 }
 
