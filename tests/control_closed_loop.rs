@@ -37,11 +37,11 @@ fn hover_sp(alt: f64, vel: Vector2<f64>, yaw: f64) -> Setpoint {
 }
 
 /// Checks a step response `y(t)` towards `target`: settled within `band` from `settle_s` on,
-/// overshoot below `max_overshoot` (fraction of the step) and no sustained oscillation.
+/// overshoot below 5 % of the step and no sustained oscillation.
 fn assert_settles(name: &str, y: &[(f64, f64)], start: f64, target: f64, band: f64, settle_s: f64) {
     let step = target - start;
     let overshoot = y.iter().map(|(_, v)| (v - target) * step.signum()).fold(0.0f64, f64::max);
-    assert!(overshoot <= 0.15 * step.abs(), "{name}: overshoot {overshoot} of step {step}");
+    assert!(overshoot <= 0.05 * step.abs(), "{name}: overshoot {overshoot} of step {step}");
     for (t, v) in y.iter().filter(|(t, _)| *t >= settle_s) {
         assert!(
             (v - target).abs() <= band,
@@ -88,11 +88,11 @@ fn hover_in_heli_sim_holds_for_60_s_on_both_airframes() {
 }
 
 #[test]
-fn height_step_settles_within_8_s() {
+fn height_step_settles_within_5_s() {
     for (name, af) in airframes() {
         let trace = run(af, 20.0, |_t| hover_sp(55.0, Vector2::zeros(), 0.0));
         let y: Vec<(f64, f64)> = trace.iter().map(|(t, s)| (*t, -s.pos_ned_m.z)).collect();
-        assert_settles(name, &y, 50.0, 55.0, 0.1, 8.0);
+        assert_settles(name, &y, 50.0, 55.0, 0.1, 5.0);
     }
 }
 
@@ -106,22 +106,22 @@ fn large_climb_is_rate_limited() {
 }
 
 #[test]
-fn velocity_step_settles_within_6_s() {
+fn velocity_step_settles_within_4_5_s() {
     for (name, af) in airframes() {
         let trace = run(af, 20.0, |_t| hover_sp(50.0, Vector2::new(5.0, 0.0), 0.0));
         let y: Vec<(f64, f64)> = trace.iter().map(|(t, s)| (*t, s.vel_ned_mps.x)).collect();
-        assert_settles(name, &y, 0.0, 5.0, 0.1, 6.0);
+        assert_settles(name, &y, 0.0, 5.0, 0.1, 4.5);
         let alt_dev = trace.iter().map(|(_, s)| (-s.pos_ned_m.z - 50.0).abs()).fold(0.0, f64::max);
         assert!(alt_dev < 0.5, "{name}: altitude deviated {alt_dev} m while accelerating");
     }
 }
 
 #[test]
-fn yaw_step_settles_within_5_s() {
+fn yaw_step_settles_within_3_5_s() {
     for (name, af) in airframes() {
         let target = 90f64.to_radians();
         let trace = run(af, 15.0, |_t| hover_sp(50.0, Vector2::zeros(), target));
         let y: Vec<(f64, f64)> = trace.iter().map(|(t, s)| (*t, s.euler_rad().2)).collect();
-        assert_settles(name, &y, 0.0, target, 0.02, 5.0);
+        assert_settles(name, &y, 0.0, target, 0.02, 3.5);
     }
 }

@@ -42,6 +42,28 @@ pub struct GuidanceGains {
     pub land_slow_m: f64,
 }
 
+impl GuidanceGains {
+    fn build(get: &dyn Fn(&str) -> Option<f64>) -> Self {
+        let v = |n: &str, x: f64| value_or(get, n, x);
+        Self {
+            pos_p_per_s: v("HCTL_POS_P", 0.5),
+            reposition_speed_mps: v("HCTL_REPOS_V", 5.0),
+            cross_track_p_per_s: v("HCTL_XTRK_P", 0.8),
+            look_ahead_s: v("HCTL_LOOKAHEAD", 1.0),
+            acceptance_m: v("HCTL_ACC_RAD", 2.0),
+            brake_mps2: v("HCTL_BRAKE_A", 1.5),
+            corner_mps2: v("HCTL_CORNER_A", 2.0),
+            corner_m: v("HCTL_CORNER_M", 2.0),
+            schedule_p_per_s: v("HCTL_SCHED_P", 0.2),
+            schedule_frac: v("HCTL_SCHED_MAX", 0.2),
+            creep_mps: v("HCTL_CREEP_V", 1.0),
+            land_mps: v("HCTL_LAND_V", 1.5),
+            land_slow_mps: v("HCTL_LAND_V_SLOW", 0.5),
+            land_slow_m: v("HCTL_LAND_SLOW_H", 5.0),
+        }
+    }
+}
+
 /// All controller gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Gains {
@@ -110,22 +132,7 @@ impl Gains {
             yaw_rate_max_radps,
             climb_max_mps,
             descent_max_mps,
-            guidance: GuidanceGains {
-                pos_p_per_s: v("HCTL_POS_P", 0.5),
-                reposition_speed_mps: v("HCTL_REPOS_V", 5.0),
-                cross_track_p_per_s: v("HCTL_XTRK_P", 0.8),
-                look_ahead_s: v("HCTL_LOOKAHEAD", 1.0),
-                acceptance_m: v("HCTL_ACC_RAD", 2.0),
-                brake_mps2: v("HCTL_BRAKE_A", 1.5),
-                corner_mps2: v("HCTL_CORNER_A", 2.0),
-                corner_m: v("HCTL_CORNER_M", 2.0),
-                schedule_p_per_s: v("HCTL_SCHED_P", 0.2),
-                schedule_frac: v("HCTL_SCHED_MAX", 0.2),
-                creep_mps: v("HCTL_CREEP_V", 1.0),
-                land_mps: v("HCTL_LAND_V", 1.5),
-                land_slow_mps: v("HCTL_LAND_V_SLOW", 0.5),
-                land_slow_m: v("HCTL_LAND_SLOW_H", 5.0),
-            },
+            guidance: GuidanceGains::build(get),
         }
     }
 }
