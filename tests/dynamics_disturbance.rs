@@ -59,24 +59,23 @@ fn same_seed_gives_bitwise_identical_runs_and_other_seeds_differ() {
 
 #[test]
 fn hover_in_wind_gusts_noise_bias_and_delay_stays_close() {
-    for af in [Airframe::default(), Airframe::small_5kg()] {
-        let cfg = SimConfig { glitch_per_h: 0.0, ..SimConfig::default() };
-        let start = Vector3::new(0.0, 0.0, -30.0);
-        let mut sim = HeliSim::new(af, Gains::default(), cfg, 9, start);
-        let cmd = Command::HoldPosition { pos_ned_m: start, yaw_rad: 0.5 };
-        sim.step(&cmd, SimDuration::from_secs(20)).expect("settle");
-        // The controllers follow the GPS, whose error (σ 0.3 m horizontal, 0.45 m vertical,
-        // correlated over 5 s) dominates: bounds are about 4σ of it plus 0.3 m of control error.
-        for _ in 0..600 {
-            sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
-            let e = sim.true_state().pos_ned_m - start;
-            assert!(e.z.abs() < 2.1, "altitude error {} m (mass {})", e.z, af.mass_kg);
-            assert!(
-                e.xy().norm() < 3.0,
-                "position error {} m (mass {})",
-                e.xy().norm(),
-                af.mass_kg
-            );
+    for seed in [9, 33, 101] {
+        for af in [Airframe::default(), Airframe::small_5kg()] {
+            let cfg = SimConfig { glitch_per_h: 0.0, ..SimConfig::default() };
+            let start = Vector3::new(0.0, 0.0, -30.0);
+            let mut sim = HeliSim::new(af, Gains::default(), cfg, seed, start);
+            let cmd = Command::HoldPosition { pos_ned_m: start, yaw_rad: 0.5 };
+            sim.step(&cmd, SimDuration::from_secs(20)).expect("settle");
+            // The controllers follow the GPS, whose error (σ 0.3 m horizontal, 0.45 m vertical,
+            // correlated over 5 s) dominates; add the gust response (measured over 8 seeds: at
+            // most 1.7 m vertical, 1.0 m horizontal).
+            for _ in 0..600 {
+                sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+                let e = sim.true_state().pos_ned_m - start;
+                let (z, xy) = (e.z.abs(), e.xy().norm());
+                assert!(z < 2.1, "seed {seed} mass {}: altitude error {z} m", af.mass_kg);
+                assert!(xy < 1.5, "seed {seed} mass {}: position error {xy} m", af.mass_kg);
+            }
         }
     }
 }

@@ -79,13 +79,14 @@ fn multi_leg_hex_plan_passes_every_waypoint_on_both_airframes() {
             r.duration_s,
             path.duration_s()
         );
-        // The trajectory is smooth: no speed jumps between steps beyond the accel limits.
+        // The trajectory is smooth: no velocity jumps beyond the controllers' acceleration limits.
         let accel = r
             .samples
             .windows(2)
             .map(|w| (w[1].vel_ned_mps - w[0].vel_ned_mps).norm() / STEP_S)
             .fold(0.0, f64::max);
-        assert!(accel < 6.0, "{name}: acceleration reached {accel} m/s²");
+        let limit = Gains::default().height.output_limit + 0.5;
+        assert!(accel < limit, "{name}: acceleration reached {accel} m/s²");
     }
 }
 

@@ -118,7 +118,7 @@ impl Gains {
         let mut yaw = pid("YAW", [9.0, 1.5, 5.4, 2.0, 8.0, 0.1]);
         let band = yaw_rate_max_radps * yaw.kd / yaw.kp;
         (yaw.error_min, yaw.error_max) = (-band, band);
-        let mut height = pid("Z", [4.0, 0.8, 3.6, 2.0, 4.0, 0.5]);
+        let mut height = pid("Z", [4.0, 0.8, 3.6, 2.0, 6.0, 0.5]);
         height.error_max = climb_max_mps * height.kd / height.kp;
         height.error_min = -descent_max_mps * height.kd / height.kp;
         let mut velocity = pid("V", [1.2, 0.25, 0.0, 1.5, 4.0, 0.5]);

@@ -2,7 +2,8 @@
 //! model's lift and moment equations for the known airframe (dynamic inversion).
 //!
 //! * collective: `T = m(g + a_up)/(cosφ·cosθ)` → `C_L = T/(½ρ(sv)²S)` → η on the rising branch,
-//!   plus the inflow angle `(v_i(T) − w)/(s·v)` (induced velocity and body-z speed);
+//!   plus the inflow angle `(v_i(T) − w)/(s·v)` (induced velocity and the *reference* climb
+//!   rate as `w`);
 //! * cyclic: `M = I·α + s·I·ω/τ_d + (ω × Iω)` → `σ = M/(k_a·½ρ(sv)²S·r/2)`;
 //! * tail: `M_z = I_z·α_z + s·I_z·r/τ_d − Q(T)` → `τ = M_z/(k_a·½ρ(sv_t)²S_t·l)`.
 
@@ -16,7 +17,8 @@ const MIN_SPEED_FRAC: f64 = 0.05;
 
 /// Collective fraction (unclamped) for vertical acceleration `accel_up_mps2` at the attitude
 /// with `tilt_cos` = cos φ·cos θ, rotor speed fraction `speed_frac` and body-z air speed
-/// `body_w_mps` (positive down through the disk). Also returns the commanded thrust, N.
+/// `body_w_mps` (expected body-z air speed, positive when air flows up through the disk, i.e.
+/// descending). Also returns the commanded thrust, N.
 #[inline]
 pub fn collective(
     af: &Airframe,

@@ -128,7 +128,7 @@ impl Pid {
         self.finish(error, d, dt_s, freeze)
     }
 
-    #[inline]
+    #[inline(always)]
     fn finish(&mut self, error: f64, d: f64, dt_s: f64, freeze: bool) -> PidOutput {
         let g = &self.gains;
         let e = error.clamp(g.error_min, g.error_max);

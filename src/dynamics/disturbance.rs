@@ -7,10 +7,11 @@
 //!
 //! [`sub_seed`]: super::rng::sub_seed
 
+use super::integrator::rotation_exp;
 use super::rng::{GaussMarkov, NoiseStream};
 use super::sim_config::SimConfig;
 use super::state::{Actuators, RigidBodyState};
-use nalgebra::{UnitQuaternion, Vector3};
+use nalgebra::Vector3;
 
 /// Random stream numbers (documented so the seed → sample mapping is reproducible).
 const STREAM_GUST: u64 = 1;
@@ -131,7 +132,7 @@ impl Disturbances {
         RigidBodyState {
             pos_ned_m: truth.pos_ned_m + pos_err + glitch,
             vel_ned_mps: truth.vel_ned_mps + vel_err,
-            att_frd_to_ned: truth.att_frd_to_ned * UnitQuaternion::from_scaled_axis(att_err),
+            att_frd_to_ned: truth.att_frd_to_ned * rotation_exp(&att_err),
             rate_frd_radps: truth.rate_frd_radps + gyro_err,
         }
     }

@@ -15,20 +15,27 @@ pub fn sub_seed(seed: u64, stream: u64) -> u64 {
 #[derive(Debug, Clone)]
 pub struct NoiseStream {
     rng: SmallRng,
+    spare: Option<f64>,
 }
 
 impl NoiseStream {
     /// Stream number `stream` of `seed`.
     pub fn new(seed: u64, stream: u64) -> Self {
-        Self { rng: SmallRng::seed_from_u64(sub_seed(seed, stream)) }
+        Self { rng: SmallRng::seed_from_u64(sub_seed(seed, stream)), spare: None }
     }
 
-    /// A standard-normal sample (Box–Muller, one of the pair).
+    /// A standard-normal sample (Box–Muller; the second of each pair is kept for the next call).
     #[inline]
     pub fn normal(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
         let u1: f64 = self.rng.r#gen::<f64>().max(1e-300);
         let u2: f64 = self.rng.r#gen::<f64>();
-        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+        let r = (-2.0 * u1.ln()).sqrt();
+        let (s, c) = (std::f64::consts::TAU * u2).sin_cos();
+        self.spare = Some(r * s);
+        r * c
     }
 
     /// A uniform sample in [0, 1).
