@@ -146,3 +146,40 @@ fn a_non_finite_path_is_rejected_readably() {
     assert!(err.to_string().contains("point 0"), "{err}");
     assert!(RefPath::new(vec![]).is_err());
 }
+
+#[test]
+fn climb_from_motors_off_spools_up_then_lifts_off() {
+    let mut sim = HeliSim::new(
+        Airframe::small_5kg(),
+        Gains::default(),
+        SimConfig::calm(),
+        1,
+        Vector3::zeros(),
+    );
+    sim.step(&Command::MotorsOff, SimDuration::from_secs(1)).expect("off");
+    assert!(sim.rotor_speed_frac() == 0.0 && sim.on_ground());
+    let top = Vector3::new(0.0, 0.0, -10.0);
+    sim.step(&Command::ClimbTo { pos_ned_m: top }, SimDuration::from_millis(500)).expect("spool");
+    assert!(sim.on_ground(), "must not lift before the rotor is up to speed");
+    sim.step(&Command::ClimbTo { pos_ned_m: top }, SimDuration::from_secs(20)).expect("climb");
+    assert!((sim.true_state().pos_ned_m - top).norm() < 0.3, "{:?}", sim.true_state().pos_ned_m);
+}
+
+#[test]
+fn a_non_finite_state_is_an_error_not_a_panic() {
+    let start = Vector3::new(f64::NAN, 0.0, -10.0);
+    let mut sim = HeliSim::new(Airframe::default(), Gains::default(), SimConfig::calm(), 1, start);
+    let cmd = Command::HoldPosition { pos_ned_m: Vector3::new(0.0, 0.0, -10.0), yaw_rad: 0.0 };
+    let err = sim.step(&cmd, SimDuration::from_millis(10)).expect_err("NaN state");
+    assert!(err.to_string().contains("not finite"), "{err}");
+}
+
+#[test]
+fn geo_points_convert_through_the_home_frame() {
+    use hexpilot::geo::{GeoPoint, LocalFrame};
+    let frame = LocalFrame::new(GeoPoint { lat_deg: 58.4, lon_deg: 15.6, alt_amsl_m: 100.0 });
+    let ned = Vector3::new(120.0, -40.0, -25.0);
+    let p = RefPoint::from_geo(&frame, frame.to_geo(ned), 5.0, 12.0, 3.0);
+    assert!((p.pos_ned_m - ned).norm() < 1e-6);
+    assert_eq!((p.speed_mps, p.t_s, p.acceptance_m), (5.0, 12.0, 3.0));
+}

@@ -66,6 +66,19 @@ pub struct FlightController {
     terms: ControlTerms,
 }
 
+/// Refuses a non-finite state or setpoint.
+fn validate(sp: &Setpoint, sensed: &RigidBodyState) -> Result<(), ControlError> {
+    if !sensed.is_finite() {
+        return Err(ControlError::NonFiniteState);
+    }
+    let v =
+        [sp.alt_ref_m, sp.climb_ref_mps, sp.vel_ref_ne_mps.x, sp.vel_ref_ne_mps.y, sp.yaw_ref_rad];
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(ControlError::NonFiniteSetpoint);
+    }
+    Ok(())
+}
+
 /// tan φ and tan θ of the sensed attitude, from the quaternion (ZYX Euler angles).
 #[inline]
 fn tilt_tangents(s: &RigidBodyState) -> (f64, f64) {
@@ -143,62 +156,55 @@ impl FlightController {
         on_ground: bool,
         dt_s: f64,
     ) -> Result<Actuators, ControlError> {
-        if !sensed.is_finite() {
-            return Err(ControlError::NonFiniteState);
-        }
-        if ![
-            sp.alt_ref_m,
-            sp.climb_ref_mps,
-            sp.vel_ref_ne_mps.x,
-            sp.vel_ref_ne_mps.y,
-            sp.yaw_ref_rad,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
-        {
-            return Err(ControlError::NonFiniteSetpoint);
-        }
-        let yaw = sensed.yaw_rad();
-        let rate = sensed.rate_frd_radps;
+        validate(sp, sensed)?;
         let vel = sensed.vel_ned_mps;
         let freeze = on_ground;
-
         let alt = -sensed.pos_ned_m.z;
-        let h = self.height.update_with_rate(
-            sp.alt_ref_m - alt,
-            -vel.z,
-            sp.climb_ref_mps,
-            dt_s,
-            freeze,
-        );
+        let err = sp.alt_ref_m - alt;
+        let h = self.height.update_with_rate(err, -vel.z, sp.climb_ref_mps, dt_s, freeze);
         let accel_ne = self.velocity_accel(sp, &vel, dt_s, freeze);
+        let alpha = self.attitude_accel(sp, sensed, accel_ne, dt_s, freeze);
+
+        let af = &self.airframe;
+        let rc = &self.coeffs;
+        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
+        // cos φ·cos θ is the (3,3) element of the rotation matrix: 1 − 2(x² + y²).
+        let q = &sensed.att_frd_to_ned;
+        let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
+        let (collective, thrust_n) =
+            mixer::collective(af, rc, h.output, tilt_cos, speed_frac, body_w);
+        let rate = &sensed.rate_frd_radps;
+        let (cr, cp, ct) = mixer::moments(af, rc, &alpha, rate, speed_frac, thrust_n);
+        self.terms.height = h;
+        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
+            .clamped())
+    }
+
+    /// The stabilisers (roll, pitch towards the tilt for `accel_ne`) and the yaw loop: body
+    /// angular acceleration, rad/s².
+    fn attitude_accel(
+        &mut self,
+        sp: &Setpoint,
+        sensed: &RigidBodyState,
+        accel_ne: Vector2<f64>,
+        dt_s: f64,
+        freeze: bool,
+    ) -> Vector3<f64> {
+        let rate = sensed.rate_frd_radps;
         let (tan_roll_ref, tan_pitch_ref) = self.tilt_for(accel_ne, sensed.heading_cos_sin());
         let (tan_roll, tan_pitch) = tilt_tangents(sensed);
         let roll_err = angle_difference(tan_roll_ref, tan_roll);
         let pitch_err = angle_difference(tan_pitch_ref, tan_pitch);
         let r = self.roll.update_with_rate(roll_err, rate.x, 0.0, dt_s, freeze);
         let p = self.pitch.update_with_rate(pitch_err, rate.y, 0.0, dt_s, freeze);
-        let y_err = wrap_angle_rad(sp.yaw_ref_rad - yaw);
+        let y_err = wrap_angle_rad(sp.yaw_ref_rad - sensed.yaw_rad());
         let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
-
-        let af = &self.airframe;
-        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
-        // cos φ·cos θ is the (3,3) element of the rotation matrix: 1 − 2(x² + y²).
-        let q = &sensed.att_frd_to_ned;
-        let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
-        let rc = &self.coeffs;
-        let (collective, thrust_n) =
-            mixer::collective(af, rc, h.output, tilt_cos, speed_frac, body_w);
-        let alpha = Vector3::new(r.output, p.output, y.output);
-        let (cr, cp, ct) = mixer::moments(af, rc, &alpha, &rate, speed_frac, thrust_n);
-        self.terms.height = h;
         self.terms.roll = r;
         self.terms.pitch = p;
         self.terms.yaw = y;
         self.terms.roll_error_rad = roll_err;
         self.terms.pitch_error_rad = pitch_err;
-        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
-            .clamped())
+        Vector3::new(r.output, p.output, y.output)
     }
 
     /// Velocity PIDs plus a drag feed-forward at the reference velocity, NED m/s².

@@ -20,6 +20,20 @@ pub struct RefPoint {
     pub acceptance_m: f64,
 }
 
+impl RefPoint {
+    /// A point from a geodetic position (lat/lon/alt AMSL) through the home frame `frame`,
+    /// for adapting a planner's plan: speed m/s, time s, acceptance radius m.
+    pub fn from_geo(
+        frame: &crate::geo::LocalFrame,
+        geo: crate::geo::GeoPoint,
+        speed_mps: f64,
+        t_s: f64,
+        acceptance_m: f64,
+    ) -> Self {
+        Self { pos_ned_m: frame.to_ned_m(geo), speed_mps, t_s, acceptance_m }
+    }
+}
+
 /// A validated reference path with its cumulative arc length.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RefPath {

@@ -2,7 +2,7 @@
 //! [--svg traj.svg]`: smooth an already-built reference path and write the outputs.
 //!
 //! This is the one place in the smoothing module that reads the wall clock (to report
-//! `stats.smooth_ms`) and writes files; the core ([`smooth`](super::smooth)) does neither.
+//! `stats.smooth_ms`) and writes files; the core ([`smooth`](super::smooth())) does neither.
 
 use super::{SmoothError, SmoothResult, smooth, svg, traj_json};
 use crate::control::Gains;

@@ -19,16 +19,42 @@ pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f6
         (n0, n1, e0, e1) = (0.0, 1.0, 0.0, 1.0);
     }
     let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (e1 - e0).max(n1 - n0).max(1.0);
-    let height = (n1 - n0) * scale + 2.0 * MARGIN_PX;
-    let xy = |n: f64, e: f64| ((e - e0) * scale + MARGIN_PX, (n1 - n) * scale + MARGIN_PX);
-    let points = |pts: &[(f64, f64)]| {
+    let map = Map { n1, e0, scale };
+    draw(&map, (n1 - n0) * scale + 2.0 * MARGIN_PX, plan_ne, traj_ne, zones)
+}
+
+/// NED metres → SVG pixels (north up).
+struct Map {
+    n1: f64,
+    e0: f64,
+    scale: f64,
+}
+
+impl Map {
+    fn xy(&self, n: f64, e: f64) -> (f64, f64) {
+        ((e - self.e0) * self.scale + MARGIN_PX, (self.n1 - n) * self.scale + MARGIN_PX)
+    }
+
+    fn points(&self, pts: &[(f64, f64)]) -> String {
         let mut s = String::new();
         for &(n, e) in pts {
-            let (x, y) = xy(n, e);
+            let (x, y) = self.xy(n, e);
             let _ = write!(s, "{x:.1},{y:.1} ");
         }
         s
-    };
+    }
+}
+
+fn draw(
+    map: &Map,
+    height: f64,
+    plan_ne: &[(f64, f64)],
+    traj_ne: &[(f64, f64)],
+    zones: &[Vec<(f64, f64)>],
+) -> String {
+    let points = |p: &[(f64, f64)]| map.points(p);
+    let xy = |n: f64, e: f64| map.xy(n, e);
+    let scale = map.scale;
     let mut out = String::new();
     let _ = writeln!(
         out,
