@@ -181,14 +181,19 @@ fn torque_free_rotation_conserves_angular_momentum() {
 }
 
 #[test]
-fn trimmed_hover_has_small_acceleration() {
-    let af = Airframe::default();
-    let mut m = airborne(af, 100.0);
-    m.set_rotor_speed(1.0);
-    let w = m.step(&hover_trim(&af), &Vector3::zeros(), DT_S);
-    assert!(w.force_ned_n.norm() / af.mass_kg < 1e-6, "{:?}", w.force_ned_n);
-    assert!(w.moment_frd_nm.norm() < 1e-6, "{:?}", w.moment_frd_nm);
-    let _ = UnitQuaternion::<f64>::identity();
+fn trimmed_hover_holds_for_30_s_open_loop_on_both_airframes() {
+    for af in [Airframe::default(), Airframe::small_5kg()] {
+        let mut m = airborne(af, 100.0);
+        m.set_rotor_speed(1.0);
+        let trim = hover_trim(&af);
+        for _ in 0..12_000 {
+            let w = m.step(&trim, &Vector3::zeros(), DT_S);
+            assert!(w.force_ned_n.norm() / af.mass_kg < 1e-6, "{:?}", w.force_ned_n);
+            assert!(w.moment_frd_nm.norm() < 1e-6, "{:?}", w.moment_frd_nm);
+        }
+        let drift = (m.state().pos_ned_m - Vector3::new(0.0, 0.0, -100.0)).norm();
+        assert!(drift < 1e-3, "mass {}: drifted {drift} m in 30 s", af.mass_kg);
+    }
 }
 
 #[test]
