@@ -134,3 +134,43 @@ fn gps_glitch_offsets_the_sensed_position_only() {
     assert!(d.glitch_active());
     assert!(((sensed.pos_ned_m - s.pos_ned_m).xy().norm() - 7.0).abs() < 1e-9);
 }
+
+#[test]
+fn multi_leg_path_is_flown_in_wind_and_sensor_noise_on_both_airframes() {
+    let corners = [
+        Vector3::new(0.0, 0.0, 0.0),
+        Vector3::new(0.0, 0.0, -25.0),
+        Vector3::new(200.0, 0.0, -25.0),
+        Vector3::new(300.0, 173.2, -30.0),
+        Vector3::new(100.0, 250.0, -25.0),
+    ];
+    let spec = ProfileSpec {
+        cruise_mps: 12.0,
+        vertical_mps: 2.0,
+        accel_mps2: 1.0,
+        spacing_m: 20.0,
+        acceptance_m: 4.0,
+    };
+    let path = trapezoid_path(&corners, &[0.0, 0.0, 4.0, 2.0, 0.0], &spec).expect("path");
+    let cfg = SimConfig { glitch_per_h: 0.0, ..SimConfig::default() };
+    for af in [Airframe::default(), Airframe::small_5kg()] {
+        let mut sim = HeliSim::new(af, Gains::default(), cfg, 21, Vector3::zeros());
+        let cmd = Command::FollowPath { path: &path, start: SimTime::ZERO };
+        let mut closest = vec![f64::MAX; path.len()];
+        for _ in 0..3000 {
+            sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+            let p = sim.true_state().pos_ned_m;
+            for (c, q) in closest.iter_mut().zip(path.points()) {
+                *c = c.min((q.pos_ned_m - p).norm());
+            }
+            if sim.progress().path.finished {
+                break;
+            }
+        }
+        assert!(sim.progress().path.finished, "mass {}: did not finish", af.mass_kg);
+        // Switching uses the sensed position, so the true pass distance may exceed the radius
+        // by the GPS error (σ 0.3 m horizontal, 0.45 m vertical).
+        let worst = closest.iter().cloned().fold(0.0, f64::max);
+        assert!(worst < 4.0 + 2.0, "mass {}: a point was passed {worst:.2} m away", af.mass_kg);
+    }
+}
