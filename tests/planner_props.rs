@@ -98,7 +98,13 @@ fn problem(seed: u64, ctol: bool) -> Option<Problem> {
     let (gc, gl) = free[rng.gen_range(0..free.len())];
     let at = |c: usize| lat.hex_of(c).to_ne_m(cfg.cell_m);
     let alt = |l: usize| lat.level_alt_m(l);
-    let v0 = if ctol { cfg.ctol_min_mps } else { rng.gen_range(0.0..4.0) };
+    let v0 = if ctol {
+        cfg.ctol_min_mps
+    } else if rng.gen_bool(0.5) {
+        0.0
+    } else {
+        rng.gen_range(0.0..4.0)
+    };
     let start = StartState {
         north_m: at(sc).0,
         east_m: at(sc).1,

@@ -7,7 +7,7 @@
 //! (`c0` even, so a column's parity is the parity of `r`). A two-cell border is always blocked,
 //! so neighbour indices never leave the arrays.
 
-use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m, is_diagonal};
+use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
 use super::zones::ZoneNe;
 
 /// Border width in cells (blocked).
@@ -77,9 +77,9 @@ pub struct Lattice {
     pub cell_m: f64,
     /// Level height, m.
     pub level_m: f64,
-    /// Blocked flag per `cell · nlev + level`.
+    /// Blocked flag per `level · ncells + cell` (level-major).
     pub blocked: Vec<bool>,
-    /// Legal-Straight bits (bit h = heading h) per `cell · nlev + level`.
+    /// Legal-Straight bits (bit h = heading h) per `level · ncells + cell`.
     pub masks: Vec<u16>,
     /// Neighbour index offset per column parity and heading.
     pub delta: [[isize; HEADINGS]; 2],
@@ -115,8 +115,9 @@ impl Lattice {
 
     /// The cell at local index `cell`.
     pub fn hex_of(&self, cell: usize) -> Hex {
-        let col = (cell % self.win.ncols) as i32 + self.win.c0;
-        let row = (cell / self.win.ncols) as i32 + self.win.w0;
+        let (cell, ncols) = (cell as u32, self.win.ncols as u32);
+        let col = (cell % ncols) as i32 + self.win.c0;
+        let row = (cell / ncols) as i32 + self.win.w0;
         Hex::new(row - (col >> 1), col)
     }
 
@@ -134,7 +135,14 @@ impl Lattice {
     /// cells off the border).
     #[inline]
     pub fn step(&self, cell: usize, h: usize) -> usize {
-        (cell as isize + self.delta[(cell % self.win.ncols) & 1][h]) as usize
+        self.step_par(cell, (cell % self.win.ncols) & 1, h)
+    }
+
+    /// [`Lattice::step`] when the caller knows the column parity of `cell` (`r & 1` of its
+    /// hex, as `c0` is even); avoids a division in the search loop.
+    #[inline]
+    pub fn step_par(&self, cell: usize, parity: usize, h: usize) -> usize {
+        (cell as isize + self.delta[parity & 1][h]) as usize
     }
 
     /// Altitude above home of level index `lev` (0-based in the window), m.
@@ -145,7 +153,7 @@ impl Lattice {
     /// Whether `(cell, lev)` is blocked.
     #[inline]
     pub fn is_blocked(&self, cell: usize, lev: usize) -> bool {
-        self.blocked[cell * self.win.nlev + lev]
+        self.blocked[lev * self.win.ncells() + cell]
     }
 
     /// The zones that block `(cell, lev)` (labels), for readable errors.
@@ -190,6 +198,7 @@ impl Lattice {
 
     fn rasterise(&mut self, margin_m: f64) {
         let (ncols, nrows, nlev) = (self.win.ncols, self.win.nrows, self.win.nlev);
+        let ncells = ncols * nrows;
         let rad = circumradius_m(self.cell_m);
         let alts: Vec<f64> = (0..nlev).map(|l| self.level_alt_m(l)).collect();
         let zones = std::mem::take(&mut self.zones);
@@ -202,7 +211,7 @@ impl Lattice {
                     if z.contains_cell(p, rad, margin_m) {
                         for (l, &alt) in alts.iter().enumerate() {
                             if z.applies_at(alt, self.level_m, margin_m) {
-                                self.blocked[cell * nlev + l] = false;
+                                self.blocked[l * ncells + cell] = false;
                             }
                         }
                     }
@@ -216,7 +225,7 @@ impl Lattice {
             for cell in (w_lo..w_hi).flat_map(|w| (c_lo..c_hi).map(move |c| w * ncols + c)) {
                 if z.blocks_cell(self.hex_of(cell).to_ne_m(self.cell_m), rad, margin_m) {
                     for &l in &levels {
-                        self.blocked[cell * nlev + l] = true;
+                        self.blocked[l * ncells + cell] = true;
                     }
                 }
             }
@@ -226,33 +235,49 @@ impl Lattice {
             for c in 0..ncols {
                 if w < BORDER || w >= nrows - BORDER || c < BORDER || c >= ncols - BORDER {
                     let cell = w * ncols + c;
-                    self.blocked[cell * nlev..(cell + 1) * nlev].fill(true);
+                    for l in 0..nlev {
+                        self.blocked[l * ncells + cell] = true;
+                    }
                 }
             }
         }
     }
 
     fn build_masks(&mut self) {
-        let (ncols, nrows, nlev) = (self.win.ncols, self.win.nrows, self.win.nlev);
+        let ncells = self.win.ncells();
+        for l in 0..self.win.nlev {
+            let layer = l * ncells..(l + 1) * ncells;
+            if l > 0
+                && self.blocked[layer.clone()] == self.blocked[layer.start - ncells..layer.start]
+            {
+                self.masks.copy_within(layer.start - ncells..layer.start, layer.start);
+                continue;
+            }
+            self.build_layer_masks(layer.start);
+        }
+    }
+
+    /// Masks of one level whose cells start at `base`: a move along `h` is legal when the
+    /// target is free and, for a diagonal, both flanking edge neighbours are free.
+    fn build_layer_masks(&mut self, base: usize) {
+        const EVEN: u32 = 0b0101_0101_0101;
+        let (ncols, nrows) = (self.win.ncols, self.win.nrows);
+        let blocked = &self.blocked[base..base + ncols * nrows];
+        let masks = &mut self.masks[base..base + ncols * nrows];
         for w in BORDER..nrows.saturating_sub(BORDER) {
             for c in BORDER..ncols.saturating_sub(BORDER) {
                 let cell = w * ncols + c;
-                let d = self.delta[c & 1];
-                for l in 0..nlev {
-                    if self.blocked[cell * nlev + l] {
-                        continue;
-                    }
-                    let free = |h: usize| {
-                        !self.blocked[(cell as isize + d[h % HEADINGS]) as usize * nlev + l]
-                    };
-                    let mut m = 0u16;
-                    for h in 0..HEADINGS {
-                        let ok =
-                            free(h) && (!is_diagonal(h) || (free(h + HEADINGS - 1) && free(h + 1)));
-                        m |= u16::from(ok) << h;
-                    }
-                    self.masks[cell * nlev + l] = m;
+                if blocked[cell] {
+                    continue;
                 }
+                let d = &self.delta[c & 1];
+                let mut nb = 0u32;
+                for (h, &dh) in d.iter().enumerate() {
+                    nb |= u32::from(!blocked[(cell as isize + dh) as usize]) << h;
+                }
+                let rot_l = ((nb << 1) | (nb >> 11)) & 0xFFF; // bit h = neighbour h − 1
+                let rot_r = ((nb >> 1) | (nb << 11)) & 0xFFF; // bit h = neighbour h + 1
+                masks[cell] = (nb & (EVEN | (rot_l & rot_r))) as u16;
             }
         }
     }

@@ -2,11 +2,17 @@
 //! ring of `2^k` buckets with an occupancy bitmap), whose current bucket is drained into a small
 //! binary heap so that ties in f are broken by smaller g, then smaller state id.
 //!
+//! In "deep" mode (used when speed labels cannot refuse a move, so any tie order gives the
+//! same costs) the current bucket is a LIFO stack instead: the most recently generated, hence
+//! deepest, entry first, at O(1) per operation.
+//!
 //! Ordering by `(f, g, id)` makes the search deterministic and, with a consistent heuristic and
 //! positive edge costs, expands every optimal parent of a state before the state itself, so the
 //! speed label a state keeps does not depend on the heuristic (A* and Dijkstra agree).
-//! Entries pushed with `f` below the current bucket (possible only with an inconsistent
-//! heuristic) join the current bucket.
+//! An inconsistent heuristic (the paper's Vancouver distance) breaks the monotonicity a bucket
+//! ring needs, so [`BucketQueue::new_heap`] gives a plain binary heap ordered by `(f, larger g,
+//! id)` for it instead. Should a bucket-mode push fall below the current bucket anyway, it joins
+//! the current bucket.
 
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -20,10 +26,9 @@ pub struct BucketQueue {
     cur_f: u32,
     cur: BinaryHeap<Reverse<u64>>,
     in_ring: usize,
-}
-
-fn pack(g: u32, id: u32) -> u64 {
-    (u64::from(g) << 32) | u64::from(id)
+    heap: Option<BinaryHeap<Reverse<(u32, u32, u32)>>>,
+    deep: bool,
+    stack: Vec<u64>,
 }
 
 impl BucketQueue {
@@ -37,11 +42,29 @@ impl BucketQueue {
             cur_f: 0,
             cur: BinaryHeap::new(),
             in_ring: 0,
+            heap: None,
+            deep: false,
+            stack: Vec::new(),
         }
     }
 
-    /// Empties the queue and sets the current f to `f0` (the start's f).
-    pub fn reset(&mut self, f0: u32) {
+    /// A binary heap ordered by `(f, larger g first, id)` (for inconsistent heuristics).
+    pub fn new_heap() -> Self {
+        let mut q = BucketQueue::new(64);
+        q.heap = Some(BinaryHeap::new());
+        q
+    }
+
+    #[inline]
+    fn pack(&self, g: u32, id: u32) -> u64 {
+        (u64::from(g) << 32) | u64::from(id)
+    }
+
+    /// Empties the queue and sets the current f to `f0` (the start's f). Ties in f go to the
+    /// smaller g, then smaller id (`deep = false`, canonical), or last-in first-out
+    /// (`deep = true`, fewer expansions when many paths share the optimal cost).
+    pub fn reset(&mut self, f0: u32, deep: bool) {
+        self.deep = deep;
         if self.in_ring > 0 {
             for (w, word) in self.bits.iter_mut().enumerate() {
                 let mut b = *word;
@@ -54,19 +77,35 @@ impl BucketQueue {
         }
         self.in_ring = 0;
         self.cur.clear();
+        self.stack.clear();
+        if let Some(h) = &mut self.heap {
+            h.clear();
+        }
         self.cur_f = f0;
     }
 
     /// Whether nothing is queued.
     pub fn is_empty(&self) -> bool {
-        self.cur.is_empty() && self.in_ring == 0
+        self.cur.is_empty()
+            && self.stack.is_empty()
+            && self.in_ring == 0
+            && self.heap.as_ref().is_none_or(|h| h.is_empty())
     }
 
     /// Queues state `id` with cost so far `g` and priority `f`.
     #[inline]
     pub fn push(&mut self, f: u32, g: u32, id: u32) {
+        if let Some(h) = &mut self.heap {
+            h.push(Reverse((f, u32::MAX - g, id)));
+            return;
+        }
         if f <= self.cur_f {
-            self.cur.push(Reverse(pack(g, id)));
+            let k = self.pack(g, id);
+            if self.deep {
+                self.stack.push(k);
+            } else {
+                self.cur.push(Reverse(k));
+            }
             return;
         }
         let f = f.min(self.cur_f + self.mask);
@@ -74,15 +113,20 @@ impl BucketQueue {
         if self.ring[b].is_empty() {
             self.bits[b >> 6] |= 1u64 << (b & 63);
         }
-        self.ring[b].push(pack(g, id));
+        let k = self.pack(g, id);
+        self.ring[b].push(k);
         self.in_ring += 1;
     }
 
     /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id)`.
     #[inline]
     pub fn pop(&mut self) -> Option<(u32, u32)> {
+        if let Some(h) = &mut self.heap {
+            return h.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id));
+        }
         loop {
-            if let Some(Reverse(k)) = self.cur.pop() {
+            let top = if self.deep { self.stack.pop() } else { self.cur.pop().map(|Reverse(k)| k) };
+            if let Some(k) = top {
                 return Some(((k >> 32) as u32, k as u32));
             }
             if self.in_ring == 0 {
@@ -111,7 +155,11 @@ impl BucketQueue {
         self.bits[b >> 6] &= !(1u64 << (b & 63));
         let bucket = &mut self.ring[b];
         self.in_ring -= bucket.len();
-        self.cur.extend(bucket.drain(..).map(Reverse));
+        if self.deep {
+            self.stack.append(bucket);
+        } else {
+            self.cur.extend(bucket.drain(..).map(Reverse));
+        }
     }
 }
 
@@ -122,7 +170,7 @@ mod tests {
     #[test]
     fn pops_in_f_then_g_then_id_order() {
         let mut q = BucketQueue::new(1000);
-        q.reset(10);
+        q.reset(10, false);
         q.push(15, 5, 1);
         q.push(12, 9, 2);
         q.push(12, 3, 7);
@@ -135,9 +183,33 @@ mod tests {
     }
 
     #[test]
+    fn deep_mode_is_last_in_first_out_on_ties() {
+        let mut q = BucketQueue::new(1000);
+        q.reset(10, true);
+        q.push(12, 3, 7);
+        q.push(12, 9, 2);
+        q.push(11, 1, 5);
+        assert_eq!(q.pop(), Some((1, 5)));
+        q.push(12, 4, 8); // bucket 12 now holds 7, 2, 8 in insertion order
+        let order: Vec<(u32, u32)> = std::iter::from_fn(|| q.pop()).collect();
+        assert_eq!(order, vec![(4, 8), (9, 2), (3, 7)]);
+    }
+
+    #[test]
+    fn heap_mode_prefers_deeper_entries_on_ties() {
+        let mut q = BucketQueue::new_heap();
+        q.reset(0, false);
+        q.push(20, 5, 1);
+        q.push(20, 9, 2);
+        q.push(10, 1, 3);
+        let order: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|(_, id)| id).collect();
+        assert_eq!(order, vec![3, 2, 1]);
+    }
+
+    #[test]
     fn wraps_around_the_ring() {
         let mut q = BucketQueue::new(100);
-        q.reset(0);
+        q.reset(0, false);
         let mut f = 0u32;
         for i in 0..1000u32 {
             q.push(f + 90, i, i);

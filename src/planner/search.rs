@@ -1,9 +1,10 @@
 //! A* over `(cell, level, heading)` states with macro moves and a speed interval per state.
 //!
-//! State ids are dense: `id = ((cell · nlev) + level) · 12 + heading`. Per state the searcher
-//! keeps one 16-byte node (generation tag with closed bit and parent move, g, squared speed
-//! interval) in a flat array that is reused across legs by bumping the generation instead of
-//! clearing. The open list is a [`BucketQueue`] ordered by `(f, g, id)`.
+//! State ids are dense and level-major: `id = ((level · ncells) + cell) · 12 + heading`; the
+//! per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
+//! [`BucketQueue`] ordered by `(f, g, id)`. An expansion first generates all legal successors
+//! (masks, speed limits), then reads their g values in one batch so the cache misses overlap,
+//! then relaxes them.
 //!
 //! With [`SpeedAlgorithm::Exact`] a node's interval is its forward reachable set (Algorithm 1),
 //! never changed afterwards, so branches cannot leak into each other; the exact backward pass
@@ -17,32 +18,10 @@ use super::heuristic::GoalHeuristic;
 use super::hex::{HEADINGS, Hex, STEP, turned};
 use super::lattice::Lattice;
 use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
+use super::nodes::NodeStore;
 use super::queue::BucketQueue;
-use super::speed::{Interval, SpeedChain, Step, StepKind, alg1, alg2};
-
-const CLOSED: u32 = 0x80;
-
-#[derive(Debug, Clone, Copy, Default)]
-struct Node {
-    tag: u32,
-    g: u32,
-    lo2: f32,
-    hi2: f32,
-}
-
-/// Nodes are stored as `[u32; 4]` so the array is allocated zeroed (lazily mapped pages).
-type Raw = [u32; 4];
-
-impl Node {
-    #[inline]
-    fn load(r: &Raw) -> Node {
-        Node { tag: r[0], g: r[1], lo2: f32::from_bits(r[2]), hi2: f32::from_bits(r[3]) }
-    }
-    #[inline]
-    fn raw(self) -> Raw {
-        [self.tag, self.g, self.lo2.to_bits(), self.hi2.to_bits()]
-    }
-}
+use super::search_chain::SearchChain;
+use super::speed::{Interval, alg2};
 
 /// A state: local cell index, window level index, heading index.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -110,25 +89,17 @@ pub enum SearchFailure {
     },
 }
 
-/// The reusable search memory for one lattice.
-#[derive(Debug)]
-pub struct Searcher {
-    nodes: Vec<Raw>,
-    epoch: u32,
-    queue: BucketQueue,
-    stack: Vec<u32>,
-}
-
 impl State {
     /// The dense id.
-    pub fn id(self, nlev: usize) -> u32 {
-        (((self.cell * nlev) + self.lev) * HEADINGS + self.heading) as u32
+    pub fn id(self, ncells: usize) -> u32 {
+        (((self.lev * ncells) + self.cell) * HEADINGS + self.heading) as u32
     }
     /// From a dense id.
-    pub fn from_id(id: u32, nlev: usize) -> State {
-        let id = id as usize;
-        let cl = id / HEADINGS;
-        State { cell: cl / nlev, lev: cl % nlev, heading: id % HEADINGS }
+    pub fn from_id(id: u32, ncells: usize) -> State {
+        // 32-bit divisions: ids are u32 and so is every cell count that fits MAX_STATES.
+        let cl = id / HEADINGS as u32;
+        let n = ncells as u32;
+        State { cell: (cl % n) as usize, lev: (cl / n) as usize, heading: (id % 12) as usize }
     }
 }
 
@@ -144,24 +115,50 @@ pub fn parent_state(lat: &Lattice, mode: VehicleMode, s: State, mv: u8) -> Optio
     Some(State { cell: lat.cell_of(ph)?, lev: lev as usize, heading: turned(s.heading, -k) })
 }
 
+/// The reusable search memory for one lattice.
+#[derive(Debug)]
+pub struct Searcher {
+    nodes: NodeStore,
+    queue: BucketQueue,
+    heap: BucketQueue,
+    stack: Vec<u32>,
+}
+
+/// A generated successor waiting for relaxation.
+#[derive(Debug, Clone, Copy, Default)]
+struct Cand {
+    id: u32,
+    hex: Hex,
+    lev: u32,
+    g: u32,
+    sq: Sq,
+    mv: u8,
+}
+
+impl Default for Sq {
+    fn default() -> Self {
+        Sq { lo2: 0.0, hi2: 0.0 }
+    }
+}
+
 impl Searcher {
-    /// Search memory sized for `lat` (lazily zeroed pages; the pages a search touches cost).
-    pub fn new(lat: &Lattice, span: u32) -> Self {
-        Searcher {
-            nodes: vec![[0u32; 4]; lat.win.nstates()],
-            epoch: 0,
-            queue: BucketQueue::new(span),
-            stack: Vec::new(),
-        }
+    /// The same search with a plain binary-heap open list for every heuristic (the baseline the
+    /// benchmark compares the bucket queue against).
+    pub fn with_binary_heap(lat: &Lattice) -> Self {
+        let mut s = Searcher::new(lat, 64);
+        s.queue = BucketQueue::new_heap();
+        s
     }
 
-    fn next_epoch(&mut self) -> u32 {
-        self.epoch += 1;
-        if self.epoch >= 1 << 24 {
-            self.nodes.fill([0; 4]);
-            self.epoch = 1;
+    /// Search memory sized for `lat` (zeroed lazily; only touched pages cost), with an open
+    /// list whose f-values span at most `span` cost units.
+    pub fn new(lat: &Lattice, span: u32) -> Self {
+        Searcher {
+            nodes: NodeStore::new(lat.win.nstates()),
+            queue: BucketQueue::new(span),
+            heap: BucketQueue::new_heap(),
+            stack: Vec::new(),
         }
-        self.epoch
     }
 
     /// Runs A* for `q` on `lat`.
@@ -169,173 +166,112 @@ impl Searcher {
     /// # Errors
     /// [`SearchFailure`] when the goal is unreachable or the budget runs out.
     pub fn search(&mut self, lat: &Lattice, q: &LegQuery) -> Result<LegPath, SearchFailure> {
-        let epoch = self.next_epoch();
-        let nlev = lat.win.nlev;
-        let goal_hex = lat.hex_of(q.goal.0);
+        // The Vancouver heuristic is inconsistent: use the binary-heap open list for it.
+        let heap = q.heuristic == Heuristic::Vancouver;
+        if heap {
+            std::mem::swap(&mut self.queue, &mut self.heap);
+        }
+        let r = self.search_inner(lat, q);
+        if heap {
+            std::mem::swap(&mut self.queue, &mut self.heap);
+        }
+        r
+    }
+
+    fn search_inner(&mut self, lat: &Lattice, q: &LegQuery) -> Result<LegPath, SearchFailure> {
+        self.nodes.begin_leg();
         let t = &q.table;
         let costs = (t.cost_s[0], t.cost_s[1], t.cost_vert);
+        let goal_hex = lat.hex_of(q.goal.0);
         let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
-        let start_id = q.start.id(nlev);
-        let sq = Sq::from_iv(q.start_iv);
-        self.nodes[start_id as usize] =
-            Node { tag: epoch << 8 | u32::from(START_MOVE), g: 0, lo2: sq.lo2, hi2: sq.hi2 }.raw();
+        let ncells = lat.win.ncells();
+        let start_id = q.start.id(ncells);
+        self.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
-        self.queue.reset(f0);
+        // Deep tie-breaking is safe when no label can ever refuse a move: every minimum speed
+        // is zero (then every forward interval starts at 0). Otherwise ties go to smaller g,
+        // which makes labels independent of the heuristic.
+        let lim = &t.limits;
+        let no_minimum = q.start_iv.lo == 0.0
+            && lim.straight.lo == 0.0
+            && lim.pitch.lo == 0.0
+            && lim.turn.iter().flatten().all(|t| t.lo == 0.0)
+            && q.target.is_none_or(|t| t.lo == 0.0);
+        self.queue.reset(f0, no_minimum);
         self.queue.push(f0, 0, start_id);
         let mut ctx = Ctx {
             lat,
             q,
             heur,
-            epoch,
-            nlev,
+            nlev: lat.win.nlev,
+            ncells,
             target: q.target.map(Sq::from_iv),
+            inconsistent: q.heuristic == Heuristic::Vancouver,
             expansions: 0,
-            speed_rejects: std::cell::Cell::new(0),
+            speed_rejects: 0,
         };
+        let mut cands = [Cand::default(); 9];
         while let Some((g, id)) = self.queue.pop() {
-            let n = Node::load(&self.nodes[id as usize]);
-            if n.tag >> 8 != epoch || n.tag & CLOSED != 0 || n.g != g {
+            if self.nodes.g(id) != Some(g) || self.nodes.is_closed(id) {
                 continue;
             }
-            self.nodes[id as usize][0] |= CLOSED;
+            self.nodes.close(id);
             ctx.expansions += 1;
-            let s = State::from_id(id, nlev);
+            let s = State::from_id(id, ncells);
             if ctx.is_goal(s.cell, s.lev, s.heading) {
                 return Ok(self.reconstruct(&ctx, id, g));
             }
             if ctx.expansions >= q.budget {
                 return Err(SearchFailure::OverBudget { expansions: ctx.expansions });
             }
-            self.expand(&ctx, s, n);
+            let n = generate(&mut ctx, s, g, self.nodes.sq(id), &mut cands);
+            let mut old = [None; 9];
+            for (o, c) in old.iter_mut().zip(&cands[..n]) {
+                *o = self.nodes.g(c.id);
+            }
+            for (c, o) in cands[..n].iter().zip(old) {
+                self.relax(&ctx, c, o);
+            }
         }
         Err(SearchFailure::Unreachable {
             expansions: ctx.expansions,
-            speed_rejects: ctx.speed_rejects.get(),
+            speed_rejects: ctx.speed_rejects,
         })
     }
 
-    fn expand(&mut self, c: &Ctx, s: State, n: Node) {
-        let lat = c.lat;
-        let t = &c.q.table;
-        let cl = s.cell * c.nlev + s.lev;
-        let mask = u32::from(lat.masks[cl]);
-        let hex = lat.hex_of(s.cell);
-        let iv = Sq { lo2: n.lo2, hi2: n.hi2 };
-        let h = s.heading;
-        let par = h & 1;
-        let (dq, dr) = STEP[h];
-        // Straight.
-        if mask >> h & 1 != 0 {
-            match t.straight(iv, par) {
-                Some(iv2) => {
-                    let hx = Hex::new(hex.q + dq, hex.r + dr);
-                    let to = (lat.step(s.cell, h), s.lev, h);
-                    self.relax(c, to, hx, n.g + t.cost_s[par], iv2, 0);
-                }
-                None => c.reject(),
-            }
-        }
-        // Turn + Straight.
-        for mv in 1..=6u8 {
-            let k = MOVES[mv as usize].0;
-            let h2 = turned(h, k);
-            let Some(lim) = t.lim_t[(k.unsigned_abs() - 1) as usize] else { continue };
-            if mask >> h2 & 1 == 0 {
-                continue;
-            }
-            let Some(iv2) = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1)) else {
-                c.reject();
-                continue;
-            };
-            let (dq2, dr2) = STEP[h2];
-            let hx = Hex::new(hex.q + dq2, hex.r + dr2);
-            self.relax(c, (lat.step(s.cell, h2), s.lev, h2), hx, n.g + t.cost_s[h2 & 1], iv2, mv);
-        }
-        // Pitch + Straight.
-        for mv in 7..=8u8 {
-            let lev2 = s.lev as i32 + MOVES[mv as usize].1;
-            if lev2 < 0 || lev2 >= c.nlev as i32 {
-                continue;
-            }
-            let lev2 = lev2 as usize;
-            let mask2 = u32::from(lat.masks[s.cell * c.nlev + lev2]);
-            let (to, hx, cost) = if t.mode == VehicleMode::Vtol {
-                if mask2 >> h & 1 == 0 {
-                    continue;
-                }
-                let to = (lat.step(s.cell, h), lev2, h);
-                (to, Hex::new(hex.q + dq, hex.r + dr), n.g + t.cost_p[0] + t.cost_s[par])
-            } else {
-                if mask >> h & 1 == 0 || mask2 >> h & 1 == 0 {
-                    continue;
-                }
-                let c1 = lat.step(s.cell, h);
-                if u32::from(lat.masks[c1 * c.nlev + lev2]) >> h & 1 == 0 {
-                    continue;
-                }
-                let to = (lat.step(c1, h), lev2, h);
-                (to, Hex::new(hex.q + 2 * dq, hex.r + 2 * dr), n.g + t.cost_p[par] + t.cost_s[par])
-            };
-            match iv.meet(t.lim_p).and_then(|it| t.straight(it, par)) {
-                Some(iv2) => self.relax(c, to, hx, cost, iv2, mv),
-                None => c.reject(),
-            }
-        }
-    }
-
     #[inline]
-    fn relax(
-        &mut self,
-        c: &Ctx,
-        (cell, lev, h): (usize, usize, usize),
-        hx: Hex,
-        g2: u32,
-        iv2: Sq,
-        mv: u8,
-    ) {
-        let iv2 = if c.is_goal(cell, lev, h) {
-            match c.target.map_or(Some(iv2), |t| iv2.meet(t)) {
-                Some(x) => x,
-                None => return,
-            }
-        } else {
-            iv2
-        };
-        let id2 = State { cell, lev, heading: h }.id(c.nlev);
-        let slot = &mut self.nodes[id2 as usize];
-        let node = Node::load(slot);
-        let fresh = node.tag >> 8 != c.epoch;
-        if !fresh {
-            if node.tag & CLOSED != 0 || g2 > node.g {
+    fn relax(&mut self, c: &Ctx, cand: &Cand, g_old: Option<u32>) {
+        if let Some(g_old) = g_old {
+            if cand.g > g_old {
                 return;
             }
-            if g2 == node.g {
-                let pm = (node.tag & 0x0F) as u8;
-                let better = iv2.hi2 > node.hi2
-                    || (iv2.hi2 == node.hi2
-                        && (iv2.lo2 < node.lo2 || (iv2.lo2 == node.lo2 && mv < pm)));
+            // Consistent heuristics never improve a closed state; check the flag only where it
+            // can matter (equal g, or an inconsistent heuristic).
+            if (cand.g == g_old || c.inconsistent) && self.nodes.is_closed(cand.id) {
+                return;
+            }
+            if cand.g == g_old {
+                let old = self.nodes.sq(cand.id);
+                let pm = self.nodes.mv(cand.id);
+                let (a, b) = (cand.sq, old);
+                let better = a.hi2 > b.hi2
+                    || (a.hi2 == b.hi2 && (a.lo2 < b.lo2 || (a.lo2 == b.lo2 && cand.mv < pm)));
                 if better {
-                    *slot = Node {
-                        tag: c.epoch << 8 | u32::from(mv),
-                        g: g2,
-                        lo2: iv2.lo2,
-                        hi2: iv2.hi2,
-                    }
-                    .raw();
-                    self.faithful(c, id2);
+                    self.nodes.set(cand.id, cand.g, cand.mv, cand.sq);
+                    self.faithful(c, cand.id);
                 }
                 return;
             }
         }
-        *slot = Node { tag: c.epoch << 8 | u32::from(mv), g: g2, lo2: iv2.lo2, hi2: iv2.hi2 }.raw();
-        let f2 = g2 + c.heur.eval(hx, lev as i32);
-        self.queue.push(f2, g2, id2);
-        self.faithful(c, id2);
+        self.nodes.set(cand.id, cand.g, cand.mv, cand.sq);
+        let f = cand.g + c.heur.eval(cand.hex, cand.lev as i32);
+        self.queue.push(f, cand.g, cand.id);
+        self.faithful(c, cand.id);
     }
 
     fn faithful(&mut self, c: &Ctx, id: u32) {
         if c.q.speed_alg == SpeedAlgorithm::Faithful {
-            let mut chain = SearchChain { s: self, lat: c.lat, table: &c.q.table, nlev: c.nlev };
+            let mut chain = SearchChain { nodes: &mut self.nodes, lat: c.lat, table: &c.q.table };
             alg2(&mut chain, (id, false), c.q.table.limits.dy);
         }
     }
@@ -345,127 +281,113 @@ impl Searcher {
         let mut id = goal;
         loop {
             self.stack.push(id);
-            let mv = (self.nodes[id as usize][0] & 0x0F) as u8;
+            let mv = self.nodes.mv(id);
             if mv == START_MOVE {
                 break;
             }
-            let s = State::from_id(id, c.nlev);
+            let s = State::from_id(id, c.ncells);
             let p = parent_state(c.lat, c.q.table.mode, s, mv)
                 .expect("parent of a reached state is in the window");
-            id = p.id(c.nlev);
+            id = p.id(c.ncells);
         }
         let ids: Vec<u32> = self.stack.iter().rev().copied().collect();
-        let node = |id: u32| Node::load(&self.nodes[id as usize]);
         LegPath {
-            states: ids.iter().map(|&i| State::from_id(i, c.nlev)).collect(),
-            moves: ids.iter().map(|&i| (node(i).tag & 0x0F) as u8).collect(),
-            intervals: ids
-                .iter()
-                .map(|&i| Sq { lo2: node(i).lo2, hi2: node(i).hi2 }.to_iv())
-                .collect(),
+            states: ids.iter().map(|&i| State::from_id(i, c.ncells)).collect(),
+            moves: ids.iter().map(|&i| self.nodes.mv(i)).collect(),
+            intervals: ids.iter().map(|&i| self.nodes.sq(i).to_iv()).collect(),
             cost,
             expansions: c.expansions,
         }
     }
 }
 
+/// Generates the legal, speed-feasible successors of `s` (cost so far `g`, interval `iv`).
+#[inline]
+fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, out: &mut [Cand; 9]) -> usize {
+    let lat = c.lat;
+    let t = &c.q.table;
+    let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
+    let hex = lat.hex_of(s.cell);
+    let col_par = (hex.r & 1) as usize;
+    let step = |h: usize| lat.step_par(s.cell, col_par, h);
+    let (h, par) = (s.heading, s.heading & 1);
+    let mut n = 0;
+    let mut emit = |c: &mut Ctx,
+                    (cell, lev, hd): (usize, usize, usize),
+                    hx: Hex,
+                    g2: u32,
+                    sq: Option<Sq>,
+                    mv: u8| {
+        let Some(mut sq) = sq else {
+            c.speed_rejects += 1;
+            return;
+        };
+        if c.is_goal(cell, lev, hd) {
+            match c.target.map_or(Some(sq), |t| sq.meet(t)) {
+                Some(x) => sq = x,
+                None => return,
+            }
+        }
+        let id = State { cell, lev, heading: hd }.id(c.ncells);
+        out[n] = Cand { id, hex: hx, lev: lev as u32, g: g2, sq, mv };
+        n += 1;
+    };
+    let at = |h: usize, k: i32| {
+        let (dq, dr) = STEP[h];
+        Hex::new(hex.q + k * dq, hex.r + k * dr)
+    };
+    if mask >> h & 1 != 0 {
+        emit(c, (step(h), s.lev, h), at(h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
+    }
+    for mv in 1..7u8 {
+        let k = MOVES[mv as usize].0;
+        let h2 = turned(h, k);
+        let Some(lim) = t.lim_t[(k.unsigned_abs() - 1) as usize] else { continue };
+        if mask >> h2 & 1 != 0 {
+            let sq = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
+            emit(c, (step(h2), s.lev, h2), at(h2, 1), g + t.cost_s[h2 & 1], sq, mv);
+        }
+    }
+    for mv in 7..9u8 {
+        let lev2 = s.lev as i32 + MOVES[mv as usize].1;
+        if lev2 < 0 || lev2 >= c.nlev as i32 {
+            continue;
+        }
+        let lev2 = lev2 as usize;
+        let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
+        let sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
+        if t.mode == VehicleMode::Vtol {
+            if mask2 >> h & 1 != 0 {
+                let g2 = g + t.cost_p[0] + t.cost_s[par];
+                emit(c, (step(h), lev2, h), at(h, 1), g2, sq(), mv);
+            }
+        } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
+            let c1 = step(h);
+            if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
+                let c2 = lat.step_par(c1, col_par ^ (STEP[h].1 & 1) as usize, h);
+                let g2 = g + t.cost_p[par] + t.cost_s[par];
+                emit(c, (c2, lev2, h), at(h, 2), g2, sq(), mv);
+            }
+        }
+    }
+    n
+}
+
 struct Ctx<'a> {
     lat: &'a Lattice,
     q: &'a LegQuery,
     heur: GoalHeuristic,
-    epoch: u32,
     nlev: usize,
+    ncells: usize,
     target: Option<Sq>,
+    inconsistent: bool,
     expansions: u32,
-    speed_rejects: std::cell::Cell<u32>,
+    speed_rejects: u32,
 }
 
 impl Ctx<'_> {
     #[inline]
-    fn reject(&self) {
-        self.speed_rejects.set(self.speed_rejects.get().wrapping_add(1));
-    }
-
-    #[inline]
     fn is_goal(&self, cell: usize, lev: usize, h: usize) -> bool {
         cell == self.q.goal.0 && lev == self.q.goal.1 && self.q.goal_heading.is_none_or(|g| g == h)
-    }
-}
-
-/// The search nodes seen as a maneuver chain for Algorithm 2: `(id, false)` is the state after
-/// its final Straight, `(id, true)` the Turn or Pitch node inside its macro move (its interval
-/// is recomputed from the parent, which equals the clamped value Algorithm 2 would store).
-struct SearchChain<'a> {
-    s: &'a mut Searcher,
-    lat: &'a Lattice,
-    table: &'a MoveTable,
-    nlev: usize,
-}
-
-impl SearchChain<'_> {
-    fn mv(&self, id: u32) -> u8 {
-        (self.s.nodes[id as usize][0] & 0x0F) as u8
-    }
-    fn parent(&self, id: u32) -> Option<u32> {
-        let mv = self.mv(id);
-        if mv == START_MOVE {
-            return None;
-        }
-        let st = State::from_id(id, self.nlev);
-        parent_state(self.lat, self.table.mode, st, mv).map(|p| p.id(self.nlev))
-    }
-    fn mid_step(&self, mv: u8) -> Step {
-        let lim = self.table.limits;
-        let (k, _) = MOVES[mv as usize];
-        if k != 0 {
-            let l = lim.turn[(k.unsigned_abs() - 1) as usize].unwrap_or(Interval::new(0.0, 0.0));
-            Step { kind: StepKind::Turn, s_m: 0.0, lim: l }
-        } else {
-            Step { kind: StepKind::Pitch, s_m: 0.0, lim: lim.pitch }
-        }
-    }
-}
-
-impl SpeedChain for SearchChain<'_> {
-    type Id = (u32, bool);
-    fn interval(&self, (id, mid): (u32, bool)) -> Interval {
-        if mid {
-            let p = self.parent(id).map_or(Interval::new(0.0, 0.0), |p| self.interval((p, false)));
-            alg1(p, &self.mid_step(self.mv(id)), self.table.limits.dy).unwrap_or(p)
-        } else {
-            let n = Node::load(&self.s.nodes[id as usize]);
-            Sq { lo2: n.lo2, hi2: n.hi2 }.to_iv()
-        }
-    }
-    fn set_interval(&mut self, (id, mid): (u32, bool), iv: Interval) {
-        if !mid {
-            let sq = Sq::from_iv(iv);
-            let n = &mut self.s.nodes[id as usize];
-            n[2] = sq.lo2.to_bits();
-            n[3] = sq.hi2.to_bits();
-        }
-    }
-    fn step(&self, (id, mid): (u32, bool)) -> Step {
-        let mv = self.mv(id);
-        if mid {
-            return self.mid_step(mv);
-        }
-        if mv == START_MOVE {
-            return Step {
-                kind: StepKind::Start,
-                s_m: 0.0,
-                lim: Interval::new(0.0, f64::INFINITY),
-            };
-        }
-        let h = State::from_id(id, self.nlev).heading;
-        let s_m = super::hex::step_len_cells(h) * self.lat.cell_m;
-        Step { kind: StepKind::Straight, s_m, lim: self.table.limits.straight }
-    }
-    fn pred(&self, (id, mid): (u32, bool)) -> Option<(u32, bool)> {
-        let mv = self.mv(id);
-        if !mid && mv != 0 && mv != START_MOVE {
-            return Some((id, true));
-        }
-        self.parent(id).map(|p| (p, false))
     }
 }
