@@ -6,6 +6,7 @@
 //! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
 //! from a file). `cli::run_plan` is the shell for `hexpilot plan`. See `docs/planner.md`.
 
+mod assemble;
 pub mod cli;
 pub mod config;
 pub mod error;
