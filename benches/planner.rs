@@ -7,6 +7,7 @@
 //!     rasterisation, search, speed profile).
 //!
 //! Before the criterion groups run, a summary table is printed (one pass, wall clock).
+#![expect(clippy::disallowed_methods, reason = "benchmarks measure wall time")]
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use hexpilot::geo::{GeoPoint, LocalFrame};
