@@ -303,7 +303,12 @@ impl Flight {
         }
         if let Some(p) = &args.svg {
             let zones = zone_outlines(&self.zones);
-            let svg = hexpilot::smoothing::svg::svg(&self.waypoints_ne, &self.track_ne, &zones);
+            let svg = hexpilot::smoothing::svg::svg_with_legend(
+                &self.waypoints_ne,
+                &self.track_ne,
+                &zones,
+                "mission waypoints (blue, dashed), flown track (black)",
+            );
             hexpilot::persist::atomic_write(p, svg.as_bytes())
                 .with_context(|| format!("writing {}", p.display()))?;
         }

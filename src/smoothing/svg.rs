@@ -10,6 +10,16 @@ const MARGIN_PX: f64 = 20.0;
 /// The SVG text: zones (NED polylines of (north, east) in m) filled red, the plan dashed blue
 /// with its points, the trajectory in black.
 pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f64)>]) -> String {
+    svg_with_legend(plan_ne, traj_ne, zones, "plan (blue, dashed), smoothed trajectory (black)")
+}
+
+/// As [`svg`], with `legend` naming the two lines (e.g. a mission and a flown track).
+pub fn svg_with_legend(
+    plan_ne: &[(f64, f64)],
+    traj_ne: &[(f64, f64)],
+    zones: &[Vec<(f64, f64)>],
+    legend: &str,
+) -> String {
     let all = plan_ne.iter().chain(traj_ne).chain(zones.iter().flatten());
     let (mut n0, mut n1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(n, e) in all {
@@ -20,7 +30,7 @@ pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f6
     }
     let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (e1 - e0).max(n1 - n0).max(1.0);
     let map = Map { n1, e0, scale };
-    draw(&map, (n1 - n0) * scale + 2.0 * MARGIN_PX, plan_ne, traj_ne, zones)
+    draw(&map, (n1 - n0) * scale + 2.0 * MARGIN_PX, plan_ne, traj_ne, zones, legend)
 }
 
 /// NED metres → SVG pixels (north up).
@@ -51,6 +61,7 @@ fn draw(
     plan_ne: &[(f64, f64)],
     traj_ne: &[(f64, f64)],
     zones: &[Vec<(f64, f64)>],
+    legend: &str,
 ) -> String {
     let points = |p: &[(f64, f64)]| map.points(p);
     let xy = |n: f64, e: f64| map.xy(n, e);
@@ -84,7 +95,7 @@ fn draw(
     );
     let _ = writeln!(
         out,
-        r##"<text x="{MARGIN_PX}" y="14" font-family="sans-serif" font-size="12">plan (blue, dashed), smoothed trajectory (black), zones (red); 1 px = {:.2} m</text>"##,
+        r##"<text x="{MARGIN_PX}" y="14" font-family="sans-serif" font-size="12">{legend}, zones (red); 1 px = {:.2} m</text>"##,
         1.0 / scale
     );
     out.push_str("</svg>\n");
