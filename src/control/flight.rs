@@ -13,7 +13,7 @@ use super::ControlError;
 use super::gains::Gains;
 use super::mixer;
 use super::pid::{Pid, PidOutput};
-use crate::dynamics::{Actuators, Airframe, GRAVITY_MPS2, RigidBodyState};
+use crate::dynamics::{Actuators, Airframe, GRAVITY_MPS2, RigidBodyState, RotorCoefficients};
 use nalgebra::{Vector2, Vector3};
 
 /// What the movement controllers should achieve.
@@ -44,16 +44,18 @@ pub struct ControlTerms {
     pub pitch: PidOutput,
     /// Yaw loop (output: rad/s²).
     pub yaw: PidOutput,
-    /// Roll setpoint from the velocity loop, rad.
-    pub roll_ref_rad: f64,
-    /// Pitch setpoint from the velocity loop, rad.
-    pub pitch_ref_rad: f64,
+    /// Roll error (setpoint from the velocity loop − measured), rad.
+    pub roll_error_rad: f64,
+    /// Pitch error (setpoint from the velocity loop − measured), rad.
+    pub pitch_error_rad: f64,
 }
 
 /// The six PIDs and the mixer for one airframe.
 #[derive(Debug, Clone)]
 pub struct FlightController {
     airframe: Airframe,
+    coeffs: RotorCoefficients,
+    tan_tilt_max: f64,
     gains: Gains,
     height: Pid,
     vel_north: Pid,
@@ -62,6 +64,37 @@ pub struct FlightController {
     pitch: Pid,
     yaw: Pid,
     terms: ControlTerms,
+}
+
+/// Refuses a non-finite state or setpoint.
+fn validate(sp: &Setpoint, sensed: &RigidBodyState) -> Result<(), ControlError> {
+    if !sensed.is_finite() {
+        return Err(ControlError::NonFiniteState);
+    }
+    let v =
+        [sp.alt_ref_m, sp.climb_ref_mps, sp.vel_ref_ne_mps.x, sp.vel_ref_ne_mps.y, sp.yaw_ref_rad];
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(ControlError::NonFiniteSetpoint);
+    }
+    Ok(())
+}
+
+/// tan φ and tan θ of the sensed attitude, from the quaternion (ZYX Euler angles).
+#[inline]
+fn tilt_tangents(s: &RigidBodyState) -> (f64, f64) {
+    let q = &s.att_frd_to_ned;
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    let tan_roll = 2.0 * (w * x + y * z) / (1.0 - 2.0 * (x * x + y * y));
+    let sin_pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0);
+    let tan_pitch = sin_pitch / (1.0 - sin_pitch * sin_pitch).sqrt().max(1e-12);
+    (tan_roll, tan_pitch)
+}
+
+/// atan(a) − atan(b) in one call: atan((a − b)/(1 + ab)), valid while both angles are within
+/// ±90° of each other's sum (tilts here are below ±60°).
+#[inline]
+fn angle_difference(tan_a: f64, tan_b: f64) -> f64 {
+    ((tan_a - tan_b) / (1.0 + tan_a * tan_b)).atan()
 }
 
 /// Angle `a` wrapped to (−π, π], rad.
@@ -75,6 +108,8 @@ impl FlightController {
     /// Controllers with zero memory for `airframe` and `gains`.
     pub fn new(airframe: Airframe, gains: Gains) -> Self {
         Self {
+            coeffs: airframe.coefficients(),
+            tan_tilt_max: gains.tilt_max_rad.tan(),
             airframe,
             gains,
             height: Pid::new(gains.height),
@@ -121,55 +156,55 @@ impl FlightController {
         on_ground: bool,
         dt_s: f64,
     ) -> Result<Actuators, ControlError> {
-        if !sensed.is_finite() {
-            return Err(ControlError::NonFiniteState);
-        }
-        if ![
-            sp.alt_ref_m,
-            sp.climb_ref_mps,
-            sp.vel_ref_ne_mps.x,
-            sp.vel_ref_ne_mps.y,
-            sp.yaw_ref_rad,
-        ]
-        .iter()
-        .all(|v| v.is_finite())
-        {
-            return Err(ControlError::NonFiniteSetpoint);
-        }
-        let (roll, pitch, yaw) = sensed.euler_rad();
-        let rate = sensed.rate_frd_radps;
+        validate(sp, sensed)?;
         let vel = sensed.vel_ned_mps;
         let freeze = on_ground;
-
         let alt = -sensed.pos_ned_m.z;
-        let h = self.height.update_with_rate(
-            sp.alt_ref_m - alt,
-            -vel.z,
-            sp.climb_ref_mps,
-            dt_s,
-            freeze,
-        );
+        let err = sp.alt_ref_m - alt;
+        let h = self.height.update_with_rate(err, -vel.z, sp.climb_ref_mps, dt_s, freeze);
         let accel_ne = self.velocity_accel(sp, &vel, dt_s, freeze);
-        let (roll_ref, pitch_ref) = self.tilt_for(accel_ne, yaw);
-        let r = self.roll.update_with_rate(roll_ref - roll, rate.x, 0.0, dt_s, freeze);
-        let p = self.pitch.update_with_rate(pitch_ref - pitch, rate.y, 0.0, dt_s, freeze);
-        let y_err = wrap_angle_rad(sp.yaw_ref_rad - yaw);
-        let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
+        let alpha = self.attitude_accel(sp, sensed, accel_ne, dt_s, freeze);
 
         let af = &self.airframe;
+        let rc = &self.coeffs;
         let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
-        let tilt_cos = roll.cos() * pitch.cos();
-        let (collective, thrust_n) = mixer::collective(af, h.output, tilt_cos, speed_frac, body_w);
-        let alpha = Vector3::new(r.output, p.output, y.output);
-        let (cr, cp, ct) = mixer::moments(af, &alpha, &rate, speed_frac, thrust_n);
+        // cos φ·cos θ is the (3,3) element of the rotation matrix: 1 − 2(x² + y²).
+        let q = &sensed.att_frd_to_ned;
+        let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
+        let (collective, thrust_n) =
+            mixer::collective(af, rc, h.output, tilt_cos, speed_frac, body_w);
+        let rate = &sensed.rate_frd_radps;
+        let (cr, cp, ct) = mixer::moments(af, rc, &alpha, rate, speed_frac, thrust_n);
         self.terms.height = h;
+        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
+            .clamped())
+    }
+
+    /// The stabilisers (roll, pitch towards the tilt for `accel_ne`) and the yaw loop: body
+    /// angular acceleration, rad/s².
+    fn attitude_accel(
+        &mut self,
+        sp: &Setpoint,
+        sensed: &RigidBodyState,
+        accel_ne: Vector2<f64>,
+        dt_s: f64,
+        freeze: bool,
+    ) -> Vector3<f64> {
+        let rate = sensed.rate_frd_radps;
+        let (tan_roll_ref, tan_pitch_ref) = self.tilt_for(accel_ne, sensed.heading_cos_sin());
+        let (tan_roll, tan_pitch) = tilt_tangents(sensed);
+        let roll_err = angle_difference(tan_roll_ref, tan_roll);
+        let pitch_err = angle_difference(tan_pitch_ref, tan_pitch);
+        let r = self.roll.update_with_rate(roll_err, rate.x, 0.0, dt_s, freeze);
+        let p = self.pitch.update_with_rate(pitch_err, rate.y, 0.0, dt_s, freeze);
+        let y_err = wrap_angle_rad(sp.yaw_ref_rad - sensed.yaw_rad());
+        let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
         self.terms.roll = r;
         self.terms.pitch = p;
         self.terms.yaw = y;
-        self.terms.roll_ref_rad = roll_ref;
-        self.terms.pitch_ref_rad = pitch_ref;
-        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
-            .clamped())
+        self.terms.roll_error_rad = roll_err;
+        self.terms.pitch_error_rad = pitch_err;
+        Vector3::new(r.output, p.output, y.output)
     }
 
     /// Velocity PIDs plus a drag feed-forward at the reference velocity, NED m/s².
@@ -190,14 +225,16 @@ impl FlightController {
         Vector2::new(n.output, e.output) + v * (af.linear_drag_per_s + quad)
     }
 
-    /// Roll and pitch setpoints (rad) that produce horizontal acceleration `accel_ne` at `yaw`.
-    fn tilt_for(&self, accel_ne: Vector2<f64>, yaw: f64) -> (f64, f64) {
-        let (s, c) = yaw.sin_cos();
+    /// Tangents of the roll and pitch setpoints that produce horizontal acceleration `accel_ne` at the
+    /// heading with cosine and sine `(c, s)`.
+    fn tilt_for(&self, accel_ne: Vector2<f64>, (c, s): (f64, f64)) -> (f64, f64) {
         let fwd = c * accel_ne.x + s * accel_ne.y;
         let right = -s * accel_ne.x + c * accel_ne.y;
-        let lim = self.gains.tilt_max_rad;
-        let pitch = (-fwd / GRAVITY_MPS2).atan().clamp(-lim, lim);
-        let roll = (right * pitch.cos() / GRAVITY_MPS2).atan().clamp(-lim, lim);
-        (roll, pitch)
+        // tan θ = −a_fwd/g; cos θ = 1/√(1 + tan²θ) (on the clamped angle's tangent).
+        let tan_lim = self.tan_tilt_max;
+        let tan_pitch = (-fwd / GRAVITY_MPS2).clamp(-tan_lim, tan_lim);
+        let cos_pitch = 1.0 / (1.0 + tan_pitch * tan_pitch).sqrt();
+        let tan_roll = (right * cos_pitch / GRAVITY_MPS2).clamp(-tan_lim, tan_lim);
+        (tan_roll, tan_pitch)
     }
 }

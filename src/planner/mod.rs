@@ -6,6 +6,7 @@
 //! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
 //! from a file). `cli::run_plan` is the shell for `hexpilot plan`. See `docs/planner.md`.
 
+mod assemble;
 pub mod cli;
 pub mod config;
 pub mod error;
@@ -15,10 +16,12 @@ pub mod json;
 pub mod lattice;
 pub mod mission;
 pub mod moves;
+pub mod nodes;
 pub mod plan;
 pub mod queue;
 pub mod route;
 pub mod search;
+pub mod search_chain;
 pub mod speed;
 pub mod svg;
 pub mod zones;

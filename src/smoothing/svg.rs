@@ -10,6 +10,16 @@ const MARGIN_PX: f64 = 20.0;
 /// The SVG text: zones (NED polylines of (north, east) in m) filled red, the plan dashed blue
 /// with its points, the trajectory in black.
 pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f64)>]) -> String {
+    svg_with_legend(plan_ne, traj_ne, zones, "plan (blue, dashed), smoothed trajectory (black)")
+}
+
+/// As [`svg`], with `legend` naming the two lines (e.g. a mission and a flown track).
+pub fn svg_with_legend(
+    plan_ne: &[(f64, f64)],
+    traj_ne: &[(f64, f64)],
+    zones: &[Vec<(f64, f64)>],
+    legend: &str,
+) -> String {
     let all = plan_ne.iter().chain(traj_ne).chain(zones.iter().flatten());
     let (mut n0, mut n1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(n, e) in all {
@@ -19,16 +29,43 @@ pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f6
         (n0, n1, e0, e1) = (0.0, 1.0, 0.0, 1.0);
     }
     let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (e1 - e0).max(n1 - n0).max(1.0);
-    let height = (n1 - n0) * scale + 2.0 * MARGIN_PX;
-    let xy = |n: f64, e: f64| ((e - e0) * scale + MARGIN_PX, (n1 - n) * scale + MARGIN_PX);
-    let points = |pts: &[(f64, f64)]| {
+    let map = Map { n1, e0, scale };
+    draw(&map, (n1 - n0) * scale + 2.0 * MARGIN_PX, plan_ne, traj_ne, zones, legend)
+}
+
+/// NED metres → SVG pixels (north up).
+struct Map {
+    n1: f64,
+    e0: f64,
+    scale: f64,
+}
+
+impl Map {
+    fn xy(&self, n: f64, e: f64) -> (f64, f64) {
+        ((e - self.e0) * self.scale + MARGIN_PX, (self.n1 - n) * self.scale + MARGIN_PX)
+    }
+
+    fn points(&self, pts: &[(f64, f64)]) -> String {
         let mut s = String::new();
         for &(n, e) in pts {
-            let (x, y) = xy(n, e);
+            let (x, y) = self.xy(n, e);
             let _ = write!(s, "{x:.1},{y:.1} ");
         }
         s
-    };
+    }
+}
+
+fn draw(
+    map: &Map,
+    height: f64,
+    plan_ne: &[(f64, f64)],
+    traj_ne: &[(f64, f64)],
+    zones: &[Vec<(f64, f64)>],
+    legend: &str,
+) -> String {
+    let points = |p: &[(f64, f64)]| map.points(p);
+    let xy = |n: f64, e: f64| map.xy(n, e);
+    let scale = map.scale;
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -58,7 +95,7 @@ pub fn svg(plan_ne: &[(f64, f64)], traj_ne: &[(f64, f64)], zones: &[Vec<(f64, f6
     );
     let _ = writeln!(
         out,
-        r##"<text x="{MARGIN_PX}" y="14" font-family="sans-serif" font-size="12">plan (blue, dashed), smoothed trajectory (black), zones (red); 1 px = {:.2} m</text>"##,
+        r##"<text x="{MARGIN_PX}" y="14" font-family="sans-serif" font-size="12">{legend}, zones (red); 1 px = {:.2} m</text>"##,
         1.0 / scale
     );
     out.push_str("</svg>\n");
