@@ -34,6 +34,7 @@ test-py: build venv
 bench: build venv
 	$(CARGO) bench
 	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/boot_time.py
+	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/flight_bench.py
 
 fmt:
 	$(CARGO) fmt --all

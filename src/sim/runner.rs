@@ -22,8 +22,9 @@ use tokio::time::Instant;
 const MAX_DATAGRAM: usize = 2048;
 /// Longest the loop sleeps without checking the world, wall time.
 const MAX_SLEEP: Duration = Duration::from_millis(50);
-/// Shortest gap between two wakeups, wall time (bounds CPU at high telemetry rates).
-const MIN_SLEEP: Duration = Duration::from_millis(2);
+/// Shortest gap between two wakeups, wall time: streams due within it go out together, at
+/// most this late. Bounds CPU at high telemetry rates (the API link streams ATTITUDE at 100 Hz).
+const MIN_SLEEP: Duration = Duration::from_millis(10);
 
 /// A received datagram with the link it arrived on.
 struct Received {
