@@ -22,6 +22,7 @@ from helpers import (
     bounded,
     distance_m,
     dump_timeline,
+    far_when_reached,
     flight_budget_s,
     home_of,
     inside_polygon,
@@ -115,6 +116,8 @@ def test_zone_across_route_is_flown_around(flight_vehicle, flight_drone):
     assert all(f is not None for f in first), \
         "waypoint not passed within its acceptance radius:\n" + \
         "\n".join(approach_report(flight, points, reached, [0, 2]))
+    far = far_when_reached(samples, rec, [(seq, *pt) for seq, pt in zip([0, 2], points)])
+    assert not far, "MISSION_ITEM_REACHED away from the waypoint: " + "; ".join(far)
     last = samples[-1]
     d_home = distance_m(last[1], last[2], home[0], home[1])
     assert d_home <= 3.0, f"return ended {d_home:.1f} m from home"
