@@ -1,6 +1,6 @@
 //! Benchmarks: model + controllers steps per second on one core, and smoothing a 20 km plan.
 //!
-//! Run: `cargo bench --bench dynamics` (results recorded in docs/benchmarks-dynamics.md).
+//! Run: `cargo bench --bench dynamics` (results recorded in docs/benchmarks.md).
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
 use hexpilot::control::{FlightController, Gains, Setpoint};
