@@ -20,9 +20,9 @@ enum Command {
     /// 14580+N → 14540+N).
     Run(cli::run::RunArgs),
     /// Plan a `.plan` / `.waypoints` mission on the honeycomb (JSON and SVG out).
-    Plan(cli::files::PlanArgs),
+    Plan(cli::files::FileJobArgs),
     /// Plan and smooth a mission through the helicopter model (trajectory JSON and SVG out).
-    Smooth(cli::files::SmoothArgs),
+    Smooth(cli::files::FileJobArgs),
     /// Fly a whole mission headless, takeoff to landing; exit 0 only if it completed outside
     /// every no-flight zone.
     Fly(cli::fly::FlyArgs),

@@ -7,6 +7,7 @@
 use hexpilot::geo::GeoPoint;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
+use hexpilot::protocol::command::command_long;
 use hexpilot::sim::outbound::{Dest, LinkId, Outbound, Payload};
 use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::encode::heartbeat;
@@ -29,22 +30,8 @@ fn world() -> SimWorld {
 }
 
 fn long(command: MavCmd, target_component: u8, p: [f32; 7]) -> Decoded {
-    Decoded::Message {
-        from: GCS,
-        msg: Box::new(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command,
-            target_system: 1,
-            target_component,
-            confirmation: 0,
-        })),
-    }
+    let target = MavId { system_id: 1, component_id: target_component };
+    Decoded::Message { from: GCS, msg: Box::new(command_long(command, target, p)) }
 }
 
 fn send(w: &mut SimWorld, d: Decoded) -> Vec<Outbound> {

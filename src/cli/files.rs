@@ -17,34 +17,19 @@ use hexpilot::smoothing::geometry::circle_polygon;
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
-/// Options of `hexpilot plan`.
+/// Options of `hexpilot plan` and `hexpilot smooth`.
 #[derive(Debug, Args)]
-pub struct PlanArgs {
+pub struct FileJobArgs {
     /// A QGroundControl `.plan` (mission and geoFence) or `QGC WPL 110` `.waypoints` file.
     pub file: PathBuf,
     /// Parameter file (QGroundControl .params format) over the built-in defaults.
     #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
     pub params: PathBuf,
-    /// Write the plan as JSON (points, limits, stats) here.
+    /// Write the result as JSON here (plan: points, limits, stats; smooth: samples, stats).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
-    /// Draw the honeycomb, zones, waypoints and the path coloured by speed here.
-    #[arg(long, value_name = "FILE")]
-    pub svg: Option<PathBuf>,
-}
-
-/// Options of `hexpilot smooth`.
-#[derive(Debug, Args)]
-pub struct SmoothArgs {
-    /// A QGroundControl `.plan` or `QGC WPL 110` `.waypoints` file.
-    pub file: PathBuf,
-    /// Parameter file (QGroundControl .params format) over the built-in defaults.
-    #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
-    pub params: PathBuf,
-    /// Write the smoothed trajectory as JSON (samples, stats) here.
-    #[arg(long, value_name = "FILE")]
-    pub out: Option<PathBuf>,
-    /// Draw the plan and the smoothed trajectory over the zones here.
+    /// Draw it over the zones here (plan: honeycomb and path coloured by speed; smooth: plan
+    /// and smoothed trajectory).
     #[arg(long, value_name = "FILE")]
     pub svg: Option<PathBuf>,
 }
@@ -59,7 +44,7 @@ pub fn params_from(file: &Path) -> Result<ParamStore> {
 }
 
 /// `hexpilot plan`.
-pub fn plan(args: PlanArgs) -> Result<()> {
+pub fn plan(args: FileJobArgs) -> Result<()> {
     let params = params_from(&args.params)?;
     let summary =
         run_plan(&args.file, &|n| params.get_f64(n), args.out.as_deref(), args.svg.as_deref())
@@ -82,7 +67,7 @@ pub fn zone_outlines(zones: &[ZoneNe]) -> Vec<Vec<(f64, f64)>> {
 }
 
 /// `hexpilot smooth`.
-pub fn smooth(args: SmoothArgs) -> Result<()> {
+pub fn smooth(args: FileJobArgs) -> Result<()> {
     let params = params_from(&args.params)?;
     let cfg = FlightConfig::from_params(&params);
     let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;

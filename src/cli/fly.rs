@@ -15,12 +15,13 @@ use hexpilot::mission_file::MissionFile;
 use hexpilot::planner::zones::ZoneNe;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::{Decoded, Encoder};
+use hexpilot::protocol::command::command_long;
 use hexpilot::sim::outbound::{LinkId, Outbound, Payload};
 use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::MissionState;
-use mavlink::dialects::common::{COMMAND_LONG_DATA, MavCmd, MavMessage, MavResult};
+use mavlink::dialects::common::{MavCmd, MavMessage, MavResult};
 use nalgebra::Vector3;
 use std::io::BufWriter;
 use std::path::PathBuf;
@@ -78,22 +79,8 @@ struct ItemReached {
 }
 
 fn command(cmd: MavCmd, p: [f32; 7]) -> Decoded {
-    Decoded::Message {
-        from: GCS,
-        msg: Box::new(MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
-            param1: p[0],
-            param2: p[1],
-            param3: p[2],
-            param4: p[3],
-            param5: p[4],
-            param6: p[5],
-            param7: p[6],
-            command: cmd,
-            target_system: 1,
-            target_component: 1,
-            confirmation: 0,
-        })),
-    }
+    let vehicle = MavId { system_id: 1, component_id: 1 };
+    Decoded::Message { from: GCS, msg: Box::new(command_long(cmd, vehicle, p)) }
 }
 
 /// The world for a mission file: its home, items and fence, one link for telemetry.

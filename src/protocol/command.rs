@@ -158,3 +158,25 @@ pub fn ack(req: &CommandRequest, result: MavResult, to: MavId) -> Option<MavMess
 fn num_traits_from_u16(v: u16) -> Option<mavlink::dialects::common::MavCmd> {
     num_traits::FromPrimitive::from_u16(v)
 }
+
+/// A COMMAND_LONG as a client sends it (for headless runs and tests): `target` is addressed,
+/// `p` are params 1..7, confirmation 0.
+pub fn command_long(
+    command: mavlink::dialects::common::MavCmd,
+    target: MavId,
+    p: [f32; 7],
+) -> MavMessage {
+    MavMessage::COMMAND_LONG(COMMAND_LONG_DATA {
+        param1: p[0],
+        param2: p[1],
+        param3: p[2],
+        param4: p[3],
+        param5: p[4],
+        param6: p[5],
+        param7: p[6],
+        command,
+        target_system: target.system_id,
+        target_component: target.component_id,
+        confirmation: 0,
+    })
+}
