@@ -91,18 +91,17 @@ pub(super) fn append_leg(
     }
 }
 
-pub(super) fn finish(
+/// The chosen speed interval per chain point, checked.
+fn profile(
     cfg: &PlannerConfig,
-    frame: &LocalFrame,
     start_iv: Interval,
-    chain: Vec<ChainPoint>,
-    legs: Vec<LegInfo>,
-) -> Result<Plan, PlanError> {
+    chain: &[ChainPoint],
+) -> Result<Vec<Interval>, PlanError> {
     let dy = Limits::for_leg(cfg, cfg.straight_max_mps).dy;
     let leg_of = |i: usize| chain.get(i).map_or(0, |c| c.leg) + 1;
     let ivs = match cfg.speed_alg {
         SpeedAlgorithm::Exact => {
-            exact_profile(start_iv, &chain, dy).map_err(|i| PlanError::SpeedInfeasible {
+            exact_profile(start_iv, chain, dy).map_err(|i| PlanError::SpeedInfeasible {
                 leg: leg_of(i),
                 point: i,
                 constraint: "no speed satisfies the limits and the acceleration bounds here".into(),
@@ -127,11 +126,24 @@ pub(super) fn finish(
         point: i,
         constraint: format!("{what} (v = {:.2} m/s)", speeds[i]),
     })?;
+    Ok(ivs)
+}
+
+/// Builds the plan: speeds (maximal feasible), time stamps and positions.
+pub(super) fn finish(
+    cfg: &PlannerConfig,
+    frame: &LocalFrame,
+    start_iv: Interval,
+    chain: Vec<ChainPoint>,
+    legs: Vec<LegInfo>,
+) -> Result<Plan, PlanError> {
+    let dy = Limits::for_leg(cfg, cfg.straight_max_mps).dy;
+    let ivs = profile(cfg, start_iv, &chain)?;
     let mut t_s = 0.0;
     let mut points = Vec::with_capacity(chain.len());
     for (i, c) in chain.iter().enumerate() {
         if i > 0 {
-            t_s += segment_time_s(&c.step, c.len_m, speeds[i - 1], speeds[i], dy, cfg.vz_mps);
+            t_s += segment_time_s(&c.step, c.len_m, ivs[i - 1].hi, ivs[i].hi, dy, cfg.vz_mps);
         }
         let (n, e) = c.hex.to_ne_m(cfg.cell_m);
         let alt = f64::from(c.level) * cfg.level_m;
@@ -152,7 +164,7 @@ pub(super) fn finish(
             maneuver,
             speed_min_mps: ivs[i].lo,
             speed_max_mps: ivs[i].hi,
-            speed_mps: speeds[i],
+            speed_mps: ivs[i].hi,
             t_s,
             leg: c.leg,
         });

@@ -188,16 +188,7 @@ impl Searcher {
         let start_id = q.start.id(ncells);
         self.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
-        // Deep tie-breaking is safe when no label can ever refuse a move: every minimum speed
-        // is zero (then every forward interval starts at 0). Otherwise ties go to smaller g,
-        // which makes labels independent of the heuristic.
-        let lim = &t.limits;
-        let no_minimum = q.start_iv.lo == 0.0
-            && lim.straight.lo == 0.0
-            && lim.pitch.lo == 0.0
-            && lim.turn.iter().flatten().all(|t| t.lo == 0.0)
-            && q.target.is_none_or(|t| t.lo == 0.0);
-        self.queue.reset(f0, no_minimum);
+        self.queue.reset(f0, labels_cannot_bind(q));
         self.queue.push(f0, 0, start_id);
         let mut ctx = Ctx {
             lat,
@@ -301,23 +292,36 @@ impl Searcher {
     }
 }
 
-/// Generates the legal, speed-feasible successors of `s` (cost so far `g`, interval `iv`).
-#[inline]
-fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, out: &mut [Cand; 9]) -> usize {
-    let lat = c.lat;
-    let t = &c.q.table;
-    let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
-    let hex = lat.hex_of(s.cell);
-    let col_par = (hex.r & 1) as usize;
-    let step = |h: usize| lat.step_par(s.cell, col_par, h);
-    let (h, par) = (s.heading, s.heading & 1);
-    let mut n = 0;
-    let mut emit = |c: &mut Ctx,
-                    (cell, lev, hd): (usize, usize, usize),
-                    hx: Hex,
-                    g2: u32,
-                    sq: Option<Sq>,
-                    mv: u8| {
+/// Deep (LIFO) tie-breaking is safe when no label can ever refuse a move: every minimum speed
+/// is zero, so every forward interval starts at 0 and every maneuver limit meets it. Otherwise
+/// ties go to smaller g, which makes labels independent of the heuristic.
+fn labels_cannot_bind(q: &LegQuery) -> bool {
+    let lim = &q.table.limits;
+    q.start_iv.lo == 0.0
+        && lim.straight.lo == 0.0
+        && lim.pitch.lo == 0.0
+        && lim.turn.iter().flatten().all(|t| t.lo == 0.0)
+        && q.target.is_none_or(|t| t.lo == 0.0)
+}
+
+/// Successors being collected for one expansion.
+struct Out<'a> {
+    cands: &'a mut [Cand; 9],
+    n: usize,
+}
+
+impl Out<'_> {
+    /// Adds a geometrically legal successor; `sq = None` means its speed limits refused it.
+    #[inline]
+    fn emit(
+        &mut self,
+        c: &mut Ctx,
+        (cell, lev, hd): (usize, usize, usize),
+        hex: Hex,
+        g: u32,
+        sq: Option<Sq>,
+        mv: u8,
+    ) {
         let Some(mut sq) = sq else {
             c.speed_rejects += 1;
             return;
@@ -329,15 +333,24 @@ fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, out: &mut [Cand; 9]) -> usize
             }
         }
         let id = State { cell, lev, heading: hd }.id(c.ncells);
-        out[n] = Cand { id, hex: hx, lev: lev as u32, g: g2, sq, mv };
-        n += 1;
-    };
-    let at = |h: usize, k: i32| {
-        let (dq, dr) = STEP[h];
-        Hex::new(hex.q + k * dq, hex.r + k * dr)
-    };
+        self.cands[self.n] = Cand { id, hex, lev: lev as u32, g, sq, mv };
+        self.n += 1;
+    }
+}
+
+/// Generates the legal, speed-feasible successors of `s` (cost so far `g`, interval `iv`):
+/// Straight and Turn+Straight on the level, then Pitch+Straight.
+#[inline]
+fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usize {
+    let (lat, t) = (c.lat, &c.q.table);
+    let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
+    let hex = lat.hex_of(s.cell);
+    let col_par = (hex.r & 1) as usize;
+    let (h, par) = (s.heading, s.heading & 1);
+    let mut out = Out { cands, n: 0 };
     if mask >> h & 1 != 0 {
-        emit(c, (step(h), s.lev, h), at(h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
+        let to = (lat.step_par(s.cell, col_par, h), s.lev, h);
+        out.emit(c, to, offset(hex, h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
     }
     for mv in 1..7u8 {
         let k = MOVES[mv as usize].0;
@@ -345,9 +358,31 @@ fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, out: &mut [Cand; 9]) -> usize
         let Some(lim) = t.lim_t[(k.unsigned_abs() - 1) as usize] else { continue };
         if mask >> h2 & 1 != 0 {
             let sq = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
-            emit(c, (step(h2), s.lev, h2), at(h2, 1), g + t.cost_s[h2 & 1], sq, mv);
+            let to = (lat.step_par(s.cell, col_par, h2), s.lev, h2);
+            out.emit(c, to, offset(hex, h2, 1), g + t.cost_s[h2 & 1], sq, mv);
         }
     }
+    generate_pitch(c, s, (g, iv, mask), (hex, col_par), &mut out);
+    out.n
+}
+
+#[inline]
+fn offset(hex: Hex, h: usize, k: i32) -> Hex {
+    let (dq, dr) = STEP[h];
+    Hex::new(hex.q + k * dq, hex.r + k * dr)
+}
+
+/// Pitch+Straight successors: VTOL climbs in place, CTOL climbs over one cell.
+#[inline]
+fn generate_pitch(
+    c: &mut Ctx,
+    s: State,
+    (g, iv, mask): (u32, Sq, u32),
+    (hex, col_par): (Hex, usize),
+    out: &mut Out,
+) {
+    let (lat, t) = (c.lat, &c.q.table);
+    let (h, par) = (s.heading, s.heading & 1);
     for mv in 7..9u8 {
         let lev2 = s.lev as i32 + MOVES[mv as usize].1;
         if lev2 < 0 || lev2 >= c.nlev as i32 {
@@ -358,19 +393,18 @@ fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, out: &mut [Cand; 9]) -> usize
         let sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
         if t.mode == VehicleMode::Vtol {
             if mask2 >> h & 1 != 0 {
-                let g2 = g + t.cost_p[0] + t.cost_s[par];
-                emit(c, (step(h), lev2, h), at(h, 1), g2, sq(), mv);
+                let to = (lat.step_par(s.cell, col_par, h), lev2, h);
+                out.emit(c, to, offset(hex, h, 1), g + t.cost_p[0] + t.cost_s[par], sq(), mv);
             }
         } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
-            let c1 = step(h);
+            let c1 = lat.step_par(s.cell, col_par, h);
             if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
                 let c2 = lat.step_par(c1, col_par ^ (STEP[h].1 & 1) as usize, h);
                 let g2 = g + t.cost_p[par] + t.cost_s[par];
-                emit(c, (c2, lev2, h), at(h, 2), g2, sq(), mv);
+                out.emit(c, (c2, lev2, h), offset(hex, h, 2), g2, sq(), mv);
             }
         }
     }
-    n
 }
 
 struct Ctx<'a> {
