@@ -198,6 +198,20 @@ fn budget_altitude_speed_and_config_failures_are_specific() {
     let err = plan_mission(&PlannerConfig::default(), &f, &none, &start_at(0.0, 0.0), &[])
         .expect_err("empty");
     assert_eq!(err, PlanError::NoWaypoints);
+    let nan = Waypoint { east_m: f64::NAN, ..wp(100.0, 0.0) };
+    let err = plan_mission(
+        &PlannerConfig::default(),
+        &f,
+        &none,
+        &start_at(0.0, 0.0),
+        &[wp(50.0, 0.0), nan],
+    )
+    .expect_err("nan");
+    assert!(matches!(err, PlanError::NotFinite { leg: 2, .. }), "{err}");
+    let far = wp(4.0e12, -4.0e12);
+    let err = plan_mission(&PlannerConfig::default(), &f, &none, &start_at(0.0, 0.0), &[far])
+        .expect_err("far");
+    assert!(matches!(err, PlanError::AreaTooLarge { .. }), "{err}");
 }
 
 #[test]

@@ -16,6 +16,20 @@ pub enum PlanError {
         /// What is wrong and what to do.
         why: String,
     },
+    /// A start or waypoint coordinate is NaN or infinite.
+    #[error(
+        "leg {leg}: position ({north_m}, {east_m}, {alt_m}) is not a finite number; check the item coordinates (leg 0 = start)"
+    )]
+    NotFinite {
+        /// Leg number (0 = start).
+        leg: usize,
+        /// North of home, m.
+        north_m: f64,
+        /// East of home, m.
+        east_m: f64,
+        /// Altitude above home, m.
+        alt_m: f64,
+    },
     /// The start cell is blocked.
     #[error(
         "start ({north_m:.0} m N, {east_m:.0} m E, {alt_m:.0} m) lies inside {zone}; move the start or the zone"

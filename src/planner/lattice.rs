@@ -39,21 +39,22 @@ impl Window {
             points.iter().fold(init, |b, &(n, e)| (b.0.min(n), b.1.min(e), b.2.max(n), b.3.max(e)));
         let (n0, e0, n1, e1) = (b.0 - margin_m, b.1 - margin_m, b.2 + margin_m, b.3 + margin_m);
         let col_m = cell_m * SQRT3 * 0.5;
-        let pad = BORDER as i32 + 1;
-        let mut c0 = (e0 / col_m).floor() as i32 - pad;
-        if c0 % 2 != 0 {
-            c0 -= 1;
-        }
-        let c1 = (e1 / col_m).ceil() as i32 + pad;
-        let w0 = (n0 / cell_m).floor() as i32 - pad;
-        let w1 = (n1 / cell_m).ceil() as i32 + pad;
+        let pad = BORDER as i64 + 1;
+        // Cell coordinates are clamped far beyond any plannable area, so the arithmetic below
+        // cannot overflow; an absurd extent then fails the caller's size check.
+        let cells = |v: f64| v.clamp(-1e8, 1e8) as i64;
+        let mut c0 = cells((e0 / col_m).floor()) - pad;
+        c0 -= c0.rem_euclid(2);
+        let c1 = cells((e1 / col_m).ceil()) + pad;
+        let w0 = cells((n0 / cell_m).floor()) - pad;
+        let w1 = cells((n1 / cell_m).ceil()) + pad;
         Window {
-            c0,
-            w0,
+            c0: c0 as i32,
+            w0: w0 as i32,
             ncols: (c1 - c0 + 1).max(1) as usize,
             nrows: (w1 - w0 + 1).max(1) as usize,
             lmin,
-            nlev: (lmax - lmin + 1).max(1) as usize,
+            nlev: (i64::from(lmax) - i64::from(lmin) + 1).max(1) as usize,
         }
     }
 

@@ -66,6 +66,20 @@ pub fn plan_mission(
     if goals.is_empty() {
         return Err(PlanError::NoWaypoints);
     }
+    let first = (start.north_m, start.east_m, start.alt_rel_m);
+    let all =
+        std::iter::once(first).chain(goals.iter().map(|g| (g.north_m, g.east_m, g.alt_rel_m)));
+    for (leg, (n, e, a)) in all.enumerate() {
+        if !(n.is_finite() && e.is_finite() && a.is_finite()) {
+            return Err(PlanError::NotFinite { leg, north_m: n, east_m: e, alt_m: a });
+        }
+    }
+    if !start.speed_mps.is_finite() || !start.heading_deg.is_finite() {
+        return Err(PlanError::BadConfig(format!(
+            "start speed {} m/s and heading {} deg must be finite",
+            start.speed_mps, start.heading_deg
+        )));
+    }
     let mut pts = vec![(start.north_m, start.east_m)];
     pts.extend(goals.iter().map(|g| (g.north_m, g.east_m)));
     let win = Window::around(&pts, cfg.window_m, cfg.cell_m, lmin, lmax);
@@ -117,6 +131,9 @@ fn snap(
     (n, e, alt): (f64, f64, f64),
     leg: usize,
 ) -> Result<(usize, usize), PlanError> {
+    if !(n.is_finite() && e.is_finite() && alt.is_finite()) {
+        return Err(PlanError::NotFinite { leg, north_m: n, east_m: e, alt_m: alt });
+    }
     let lv = (alt / cfg.level_m).round() as i32;
     let lmax = lat.win.lmin + lat.win.nlev as i32 - 1;
     if lv < lat.win.lmin || lv > lmax {
