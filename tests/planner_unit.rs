@@ -272,6 +272,11 @@ fn items_change_speed_and_land() {
     assert!(last.ned_m[0].abs() < 20.0 && last.ned_m[1].abs() < 20.0, "lands at home");
     assert_eq!(plan.points[1].maneuver, Maneuver::Takeoff);
     assert!((plan.points[1].t_s - 30.0 / 2.5).abs() < 1e-9);
+    // A low takeoff altitude is raised to the lowest flight level (30 m by default).
+    let mut low = items;
+    low[0].z = 10.0;
+    let plan = plan_items(&PlannerConfig::default(), &HOME, &low, &Fence::default()).expect("plan");
+    assert_eq!(plan.points[1].alt_rel_m, 30.0);
 }
 
 #[test]

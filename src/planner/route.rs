@@ -2,8 +2,9 @@
 //! landing points added.
 //!
 //! * `NAV_TAKEOFF` (22): the plan starts at home on the ground and climbs vertically to the
-//!   takeoff altitude (a `takeoff` point). Without a takeoff item the vehicle is assumed on the
-//!   ground at home and climbs to the first waypoint's altitude.
+//!   takeoff altitude (a `takeoff` point), raised or lowered to the nearest flight level
+//!   between `HEX_ALT_MIN_M` and `HEX_ALT_MAX_M`. Without a takeoff item the vehicle is
+//!   assumed on the ground at home and climbs to the first waypoint's altitude.
 //! * `NAV_WAYPOINT` (16): a goal; a finite param4 (yaw, degrees) is the required arrival
 //!   course. `NAV_LOITER_*` (17–19): a goal without heading.
 //! * `DO_CHANGE_SPEED` (178): param2 > 0 becomes the Straight speed limit of later legs.
@@ -70,7 +71,14 @@ pub fn route_from_items(items: &[MissionItem], home: &GeoPoint) -> Result<Route,
             item_seq: Some(it.seq),
         };
         match it.command {
-            cmd::NAV_TAKEOFF if goals.is_empty() => takeoff_alt = Some(f64::from(it.z)),
+            cmd::NAV_TAKEOFF if goals.is_empty() => {
+                let z = f64::from(it.z);
+                takeoff_alt = Some(if frame::is_global(it.frame) {
+                    it.alt_rel_m(home.alt_amsl_m)
+                } else {
+                    z
+                });
+            }
             cmd::NAV_WAYPOINT => {
                 let yaw = f64::from(it.param4);
                 goals.push(wp(position(it, &fr, home)?, yaw.is_finite().then_some(yaw)));
@@ -114,7 +122,14 @@ pub fn plan_items(
     items: &[MissionItem],
     fence: &Fence,
 ) -> Result<Plan, PlanError> {
-    let route = route_from_items(items, home)?;
+    let mut route = route_from_items(items, home)?;
+    // The vertical takeoff ends on a flight level: a takeoff altitude outside the levels is
+    // raised or lowered to the nearest one (waypoint altitudes outside them are errors).
+    let (lmin, lmax) = cfg.level_range();
+    let (lo, hi) = (f64::from(lmin) * cfg.level_m, f64::from(lmax) * cfg.level_m);
+    if lo <= hi {
+        route.start.alt_rel_m = route.start.alt_rel_m.clamp(lo, hi);
+    }
     let fr = LocalFrame::new(*home);
     let mut plan = plan_mission(cfg, &fr, fence, &route.start, &route.goals)?;
     let climb_s = plan.points[0].alt_rel_m / cfg.vz_mps;
