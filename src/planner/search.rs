@@ -220,7 +220,10 @@ impl Searcher {
             for (o, c) in old.iter_mut().zip(&cands[..n]) {
                 *o = self.nodes.g(c.id);
             }
-            for (c, o) in cands[..n].iter().zip(old) {
+            // Relax in reverse generation order: in LIFO mode the Straight (generated first) is
+            // then pushed last and popped first, so equal-cost paths keep going straight
+            // instead of zig-zagging between edge and diagonal moves.
+            for (c, o) in cands[..n].iter().zip(old).rev() {
                 self.relax(&ctx, c, o);
             }
         }
