@@ -96,3 +96,13 @@ def test_run_tlog_records_packets_in_and_out(vehicle_factory, tmp_path):
     assert any("COMMAND_LONG" in l for l in lines), "the incoming command is recorded"
     assert any("AUTOPILOT_VERSION" in l for l in lines), "the reply is recorded"
     assert sum("HEARTBEAT" in l for l in lines) >= 1
+
+
+def test_the_small_airframe_flies_the_zone_mission(tmp_path):
+    """Both airframes fly the default missions: the 5 kg overlay (params/airframe_small.params)."""
+    report_path = tmp_path / "small.json"
+    r = run_cli("fly", ROOT / "examples" / "nfz_detour.plan", "--params", ROOT / "params" / "airframe_small.params",
+                "--report", report_path)
+    assert r.returncode == 0, r.stdout + r.stderr
+    report = json.loads(report_path.read_text())
+    assert report["completed"] and report["zone_violations"] == 0
