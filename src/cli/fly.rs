@@ -9,6 +9,7 @@ use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use hexpilot::geo::LocalFrame;
 use hexpilot::link::tlog::TlogWriter;
+use hexpilot::mission::fence::Fence;
 use hexpilot::mission::item::MissionKind;
 use hexpilot::mission::store::MissionStore;
 use hexpilot::mission_file::MissionFile;
@@ -17,6 +18,7 @@ use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::{Decoded, Encoder};
 use hexpilot::protocol::command::command_long;
 use hexpilot::sim::outbound::{LinkId, Outbound, Payload};
+use hexpilot::sim::upload_check::zone_containing;
 use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
@@ -121,7 +123,8 @@ pub fn fly(args: FlyArgs) -> Result<()> {
 
 struct Flight {
     world: SimWorld,
-    zones: Vec<ZoneNe>,
+    frame: LocalFrame,
+    fence: Fence,
     encoder: Encoder,
     tlog: Option<TlogWriter<BufWriter<std::fs::File>>>,
     out: Vec<Outbound>,
@@ -150,10 +153,8 @@ impl Flight {
             .map(|i| frame.to_ne_m(i.lat_deg(), i.lon_deg()))
             .collect();
         Ok(Self {
-            zones: ZoneNe::from_fence(&file.fence, &frame)
-                .into_iter()
-                .filter(|z| !z.inclusion)
-                .collect(),
+            frame,
+            fence: file.fence.clone(),
             world,
             encoder: Encoder::new(MavId { system_id: 1, component_id: 1 }),
             tlog,
@@ -268,10 +269,7 @@ impl Flight {
     fn observe(&mut self, p: Vector3<f64>, last: &mut Vector3<f64>) {
         self.report.distance_m += (p - *last).norm();
         *last = p;
-        if self.zones.iter().any(|z| {
-            z.alt_band_rel_m.is_none_or(|(lo, hi)| -p.z >= lo && -p.z <= hi)
-                && z.signed_distance_m((p.x, p.y)) < 0.0
-        }) {
+        if zone_containing(&self.frame, &self.fence, p).is_some() {
             self.report.zone_violations += 1;
         }
         if self.track_ne.last().is_none_or(|q| (q.0 - p.x).hypot(q.1 - p.y) > 2.0) {
@@ -289,7 +287,7 @@ impl Flight {
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         if let Some(p) = &args.svg {
-            let zones = zone_outlines(&self.zones);
+            let zones = zone_outlines(&ZoneNe::from_fence(&self.fence, &self.frame));
             let svg = hexpilot::smoothing::svg::svg_with_legend(
                 &self.waypoints_ne,
                 &self.track_ne,
