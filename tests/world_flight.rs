@@ -272,3 +272,29 @@ fn two_runs_are_identical() {
     };
     assert_eq!(run(), run());
 }
+
+#[test]
+fn a_hold_waypoint_turns_to_its_yaw() {
+    let m = MissionKind::Mission;
+    let nan = f32::NAN;
+    let mission = vec![
+        item(0, cmd::NAV_TAKEOFF, (0.0, 0.0, 15.0), [nan; 4], m),
+        item(1, cmd::NAV_WAYPOINT, (100.0, 0.0, 40.0), [10.0, 3.0, 0.0, 90.0], m),
+        item(2, cmd::NAV_LAND, (100.0, 0.0, 0.0), [nan; 4], m),
+    ];
+    let mut w = world(store(mission, vec![]));
+    arm(&mut w);
+    mission_mode(&mut w);
+    let mut out = Vec::new();
+    let mut best_err_deg = f64::INFINITY;
+    while w.now() < SimTime(600_000_000) && w.state().armed {
+        w.advance(w.now() + SimDuration::from_millis(100), &mut out);
+        out.clear();
+        let near = (w.true_pos_ned_m() - Vector3::new(100.0, 0.0, -40.0)).norm() < 3.0;
+        if near {
+            let yaw = w.state().yaw_rad().to_degrees();
+            best_err_deg = best_err_deg.min((yaw - 90.0).abs());
+        }
+    }
+    assert!(best_err_deg < 5.0, "heading during the hold came within {best_err_deg:.1}° of 90°");
+}

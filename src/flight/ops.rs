@@ -36,6 +36,8 @@ pub enum Op {
         pos_ned_m: Vector3<f64>,
         /// How long, s.
         duration_s: f64,
+        /// Heading to hold, rad (`None` = the heading when the wait began).
+        yaw_rad: Option<f64>,
         /// Mission item, if any.
         seq: Option<u16>,
     },
@@ -105,9 +107,10 @@ impl Script {
         Some(match self.ops.front()? {
             Op::Climb { target_ned_m, .. } => Command::ClimbTo { pos_ned_m: *target_ned_m },
             Op::Follow { path, .. } => Command::FollowPath { path, start },
-            Op::Wait { pos_ned_m, .. } => {
-                Command::HoldPosition { pos_ned_m: *pos_ned_m, yaw_rad: self.yaw_at_start_rad }
-            }
+            Op::Wait { pos_ned_m, yaw_rad, .. } => Command::HoldPosition {
+                pos_ned_m: *pos_ned_m,
+                yaw_rad: yaw_rad.unwrap_or(self.yaw_at_start_rad),
+            },
             Op::Land { north_m, east_m, .. } => {
                 Command::Land { north_m: *north_m, east_m: *east_m }
             }

@@ -92,6 +92,7 @@ impl<'a> Builder<'a> {
                     self.ops.push(Op::Wait {
                         pos_ned_m: self.pos_ned_m,
                         duration_s: hold_s,
+                        yaw_rad: yaw_deg.map(f64::to_radians),
                         seq: None,
                     });
                 }
@@ -104,6 +105,7 @@ impl<'a> Builder<'a> {
                 self.ops.push(Op::Wait {
                     pos_ned_m: self.pos_ned_m,
                     duration_s: time_s,
+                    yaw_rad: None,
                     seq: Some(s.seq),
                 });
             }
@@ -112,6 +114,7 @@ impl<'a> Builder<'a> {
                 self.ops.push(Op::Wait {
                     pos_ned_m: self.pos_ned_m,
                     duration_s: delay_s,
+                    yaw_rad: None,
                     seq: Some(s.seq),
                 });
             }
