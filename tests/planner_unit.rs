@@ -198,6 +198,20 @@ fn budget_altitude_speed_and_config_failures_are_specific() {
     let err = plan_mission(&PlannerConfig::default(), &f, &none, &start_at(0.0, 0.0), &[])
         .expect_err("empty");
     assert_eq!(err, PlanError::NoWaypoints);
+    let nan = Waypoint { east_m: f64::NAN, ..wp(100.0, 0.0) };
+    let err = plan_mission(
+        &PlannerConfig::default(),
+        &f,
+        &none,
+        &start_at(0.0, 0.0),
+        &[wp(50.0, 0.0), nan],
+    )
+    .expect_err("nan");
+    assert!(matches!(err, PlanError::NotFinite { leg: 2, .. }), "{err}");
+    let far = wp(4.0e12, -4.0e12);
+    let err = plan_mission(&PlannerConfig::default(), &f, &none, &start_at(0.0, 0.0), &[far])
+        .expect_err("far");
+    assert!(matches!(err, PlanError::AreaTooLarge { .. }), "{err}");
 }
 
 #[test]
@@ -258,6 +272,11 @@ fn items_change_speed_and_land() {
     assert!(last.ned_m[0].abs() < 20.0 && last.ned_m[1].abs() < 20.0, "lands at home");
     assert_eq!(plan.points[1].maneuver, Maneuver::Takeoff);
     assert!((plan.points[1].t_s - 30.0 / 2.5).abs() < 1e-9);
+    // A low takeoff altitude is raised to the lowest flight level (30 m by default).
+    let mut low = items;
+    low[0].z = 10.0;
+    let plan = plan_items(&PlannerConfig::default(), &HOME, &low, &Fence::default()).expect("plan");
+    assert_eq!(plan.points[1].alt_rel_m, 30.0);
 }
 
 #[test]
