@@ -60,7 +60,12 @@ impl FlightConfig {
 
     /// The lowest flight level's altitude above home, m (legs are planned from there).
     pub fn min_level_alt_m(&self) -> f64 {
-        let (lmin, _) = self.planner.level_range();
-        f64::from(lmin) * self.planner.level_m
+        self.level_alt_range_m().0
+    }
+
+    /// The altitudes above home of the lowest and highest flight levels, m.
+    pub fn level_alt_range_m(&self) -> (f64, f64) {
+        let (lmin, lmax) = self.planner.level_range();
+        (f64::from(lmin) * self.planner.level_m, f64::from(lmax) * self.planner.level_m)
     }
 }

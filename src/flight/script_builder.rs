@@ -217,12 +217,15 @@ impl<'a> Builder<'a> {
             heading_deg: 0.0,
             speed_mps: 0.0,
         };
+        // Legs run on flight levels; a goal above or below them is planned at the nearest
+        // level and the leg's last segment climbs or descends to its exact altitude.
+        let (lo, hi) = self.ctx.cfg.level_alt_range_m();
         let waypoints: Vec<Waypoint> = goals
             .iter()
             .map(|g| Waypoint {
                 north_m: g.pos_ned_m.x,
                 east_m: g.pos_ned_m.y,
-                alt_rel_m: -g.pos_ned_m.z,
+                alt_rel_m: (-g.pos_ned_m.z).clamp(lo, hi),
                 heading_deg: g.heading_deg,
                 speed_max_mps: Some(g.speed_max_mps),
                 item_seq: g.seq,

@@ -6,7 +6,8 @@
 //!   lies on the segment's line (extended backwards, since switching happens up to one
 //!   acceptance radius before a); the cross-track error is `|p − c|` (3D);
 //! * along-track speed = planned speed interpolated at `u`, corrected towards the schedule
-//!   (`k_s·(s_plan(t) − s)`, at most ±`schedule_frac` of it), raised to at least the creep
+//!   (`k_s·(s_plan(t) − s)`, at most ±`schedule_frac` of it, and never above the segment's larger
+//!   planned speed, so the mission's speed limits hold), raised to at least the creep
 //!   speed (so a leg starting from a planned stop gets going), and capped by braking to the
 //!   speed allowed at b: `√(v_b² + 2·a_brake·d_to_go)` with
 //!   `v_b = min(planned v_b, √(a_corner·d_corner/(1 − cos θ)))` for a turn of θ at b;
@@ -150,7 +151,10 @@ impl PathFollower {
         let v_b = corner_speed(path, bi, &dir, g).min(b.speed_mps);
         let to_go = (1.0 - u) * len_h;
         let brake = (v_b * v_b + 2.0 * g.brake_mps2 * to_go).sqrt();
-        let mut along = (planned + sched).max(g.creep_mps).min(brake);
+        // The schedule may slow the vehicle down or let it catch up, but never beyond the
+        // speeds the plan gives this segment (the mission's speed limits).
+        let plan_cap = a.speed_mps.max(b.speed_mps).max(g.creep_mps);
+        let mut along = (planned + sched).min(plan_cap).max(g.creep_mps).min(brake);
         if u_line > 1.0 {
             // Past b without having come within its acceptance radius (an overshoot): fly back
             // along the segment, as a position hold along-track would. Without this the creep

@@ -27,7 +27,6 @@ impl SimWorld {
         }
         self.state.armed = true;
         self.flight.set_armed(true);
-        self.say(MavSeverity::MAV_SEVERITY_INFO, "Armed", out);
         let started = match self.state.mode {
             FlightMode::Mission => self.start_mission(now, out),
             FlightMode::Takeoff => {
@@ -42,6 +41,7 @@ impl SimWorld {
             self.flight.set_armed(false);
             return self.deny(&format!("Arming denied: {reason}"), out);
         }
+        self.say(MavSeverity::MAV_SEVERITY_INFO, "Armed", out);
         Verdict::accepted()
     }
 

@@ -15,7 +15,7 @@ use crate::protocol::codec::Decoded;
 use crate::protocol::command::CommandRequest;
 use crate::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionService};
 use crate::protocol::param_protocol::ParamService;
-use crate::telemetry::encode::{self, statustext};
+use crate::telemetry::encode::{self, statustext_chunks};
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
 use crate::time::SimTime;
 use crate::vehicle::VehicleState;
@@ -79,6 +79,8 @@ pub struct SimWorld {
     pub(super) last_sync: SimTime,
     /// Takeoff altitude asked for before arming (QGroundControl's order), m above home.
     pub(super) pending_takeoff_alt_m: Option<f64>,
+    /// The id of the last chunked STATUSTEXT.
+    statustext_id: std::cell::Cell<u16>,
 }
 
 impl SimWorld {
@@ -107,6 +109,7 @@ impl SimWorld {
             max_cross_track_m: 0.0,
             last_sync: SimTime::ZERO,
             pending_takeoff_alt_m: None,
+            statustext_id: std::cell::Cell::new(0),
         };
         w.upload_ctx.refresh(&w.missions);
         w.sync_mission_state();
@@ -203,9 +206,7 @@ impl SimWorld {
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => {
                 let r = self.param_svc.handle(now, from, msg, &mut self.params);
-                out.extend(
-                    r.replies.into_iter().map(|(to, m)| Outbound::msg(Dest::Peer(link, to), m)),
-                );
+                out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
                 self.dirty.params |= !r.changed.is_empty();
             }
             _ => self.handle_legacy(link, from, msg, now, out),
@@ -278,7 +279,7 @@ impl SimWorld {
     fn apply_mission_output(&mut self, r: MissionOutput, out: &mut Vec<Outbound>) {
         let mut replan = false;
         let link = self.mission_link;
-        out.extend(r.replies.into_iter().map(|(to, m)| Outbound::msg(Dest::Peer(link, to), m)));
+        out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
         for ev in r.events {
             match ev {
                 MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
@@ -344,9 +345,21 @@ impl SimWorld {
             .min()
     }
 
-    /// Queues a STATUSTEXT to every link.
+    /// Queues a STATUSTEXT (chunked if longer than 50 bytes) to every link.
     pub(super) fn say(&self, severity: MavSeverity, text: &str, out: &mut Vec<Outbound>) {
         tracing::info!(target: "hexpilot::statustext", "{text}");
-        out.push(Outbound::msg(Dest::AllLinks, statustext(severity, text)));
+        let id = self.statustext_id.get().wrapping_add(1).max(1);
+        self.statustext_id.set(id);
+        for m in statustext_chunks(severity, text, id) {
+            out.push(Outbound::msg(Dest::AllLinks, m));
+        }
     }
+}
+
+/// A service's reply: to the peer that asked, except STATUSTEXT, which every ground station
+/// sees (as PX4 logs go to every link), so a GCS learns why another client was refused.
+fn reply(link: LinkId, to: MavId, m: MavMessage) -> Outbound {
+    let dest =
+        if matches!(m, MavMessage::STATUSTEXT(_)) { Dest::AllLinks } else { Dest::Peer(link, to) };
+    Outbound::msg(dest, m)
 }
