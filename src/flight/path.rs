@@ -32,7 +32,18 @@ pub fn ref_path(
     }
     let mut pts: Vec<RefPoint> = Vec::with_capacity(plan.points.len());
     let mut leg_ends = Vec::with_capacity(ends.len());
+    let mut replaced_centre: Option<[f64; 3]> = None;
     for (i, p) in plan.points.iter().enumerate() {
+        // Turns in place at a goal cell (same centre, zero duration) would send the vehicle
+        // from the exact waypoint back to the cell centre: skip them.
+        if goal_of_point[i].is_none()
+            && replaced_centre == Some(p.ned_m)
+            && i + 1 < plan.points.len()
+        {
+            continue;
+        }
+        replaced_centre =
+            goal_of_point[i].map(|_| p.ned_m).or(replaced_centre.filter(|c| *c == p.ned_m));
         let (pos, acc) = match (i, goal_of_point[i].and_then(|l| ends.get(l))) {
             (_, Some(end)) => (end.pos_ned_m, end.acceptance_m),
             (0, None) => (start_ned_m, 0.0),
