@@ -287,7 +287,9 @@ impl Flight {
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         if let Some(p) = &args.svg {
-            let zones = zone_outlines(&ZoneNe::from_fence(&self.fence, &self.frame));
+            let mut zones = ZoneNe::from_fence(&self.fence, &self.frame);
+            zones.retain(|z| !z.inclusion); // the picture fills no-flight zones only
+            let zones = zone_outlines(&zones);
             let svg = hexpilot::smoothing::svg::svg_with_legend(
                 &self.waypoints_ne,
                 &self.track_ne,
