@@ -1,41 +1,64 @@
-//! Per-state search memory in one flat array indexed by the dense state id, reused across legs
-//! without clearing. Each node is 16 bytes (4 per cache line, a cell's 12 headings in 3 lines):
+//! Per-state search memory, reused across legs without clearing, in two flat arrays indexed by
+//! the dense state id (`block · 16 + heading`, see `search::State::id`):
 //!
-//! * word 0: `base + g` for states touched in the current leg. `base` grows by more than the
-//!   largest g of each leg, so any older value is below it and reads as "untouched": this is
-//!   the generation counter that replaces clearing.
-//! * word 1: parent move code (low 4 bits) and the closed flag (bit 7).
-//! * words 2–3: the squared speed interval (f32 bits).
+//! * the **hot** array, one `u32` per state: bit 31 is the closed flag, bits 0–30 hold
+//!   `base + g` for states touched in the current leg. `base` grows by more than the largest g
+//!   of each leg, so any older value is below it and reads as "untouched": this generation
+//!   counter replaces clearing. A block of 16 slots (12 headings, 4 unused) is one aligned
+//!   64-byte cache line, so the g values of all same-level successors of a state, which share
+//!   one anchor block, are read with one cache miss.
+//! * the **cold** array, 12 bytes per state (12 per block, no padding): the parent move code
+//!   and the squared speed interval (f32 bits). It is written when a state is (re)labelled and
+//!   read when it is expanded or tied.
 //!
-//! One array of structs measured faster than separate hot/cold arrays: a successful
-//! relaxation or an expansion touches one cache line instead of three. The array is allocated
-//! zeroed, so pages the search never touches are never mapped.
+//! Both are allocated zeroed, so pages the search never touches are never mapped.
 
 use super::moves::Sq;
 
-const CLOSED: u8 = 0x80;
-/// Values above this trigger a clear before the next leg.
+const CLOSED: u32 = 1 << 31;
+/// `base + g` stays below this (bit 31 is the closed flag).
 const BASE_LIMIT: u32 = 1 << 31;
+/// A leg starting with `base` above this clears the array first, so every leg has at least
+/// 2^30 cost units of g range.
+const BASE_RESET: u32 = 1 << 30;
+/// Slots per block in the id space (12 headings rounded up to a power of two).
+pub const SLOTS: u32 = 16;
+/// Hot slots per 64-byte cache line.
+const LINE_SLOTS: usize = 64 / 4;
 
 /// The node arrays.
 #[derive(Debug)]
 pub struct NodeStore {
-    nodes: Vec<[u32; 4]>,
+    hot: Vec<u32>,
+    /// Index of id 0 in `hot` (aligns blocks to cache lines).
+    hot0: usize,
+    cold: Vec<[u32; 3]>,
     base: u32,
     max_g: u32,
 }
 
+/// Index of `id` in the cold array (12 states per block).
+#[inline]
+fn cold_ix(id: u32) -> usize {
+    (id >> 4) as usize * 12 + (id & 15) as usize
+}
+
 impl NodeStore {
-    /// Arrays for `n` states.
+    /// Arrays for ids `0..n` (`n` a multiple of [`SLOTS`]).
     pub fn new(n: usize) -> Self {
-        NodeStore { nodes: vec![[0; 4]; n], base: 1, max_g: 0 }
+        let hot = vec![0u32; n + LINE_SLOTS];
+        // Pointer-to-integer cast only to find the alignment; nothing is dereferenced.
+        let misalign = (hot.as_ptr() as usize / 4) % LINE_SLOTS;
+        let hot0 = (LINE_SLOTS - misalign) % LINE_SLOTS;
+        let cold = vec![[0u32; 3]; n / SLOTS as usize * 12];
+        NodeStore { hot, hot0, cold, base: 1, max_g: 0 }
     }
 
     /// Starts a new leg: every state becomes untouched.
     pub fn begin_leg(&mut self) {
         let next = u64::from(self.base) + u64::from(self.max_g) + 1;
-        if next >= u64::from(BASE_LIMIT) {
-            self.nodes.fill([0; 4]);
+        if next >= u64::from(BASE_RESET) {
+            self.hot.fill(0);
             self.base = 1;
         } else {
             self.base = next as u32;
@@ -43,53 +66,67 @@ impl NodeStore {
         self.max_g = 0;
     }
 
+    #[inline]
+    fn hot(&self, id: u32) -> u32 {
+        self.hot[self.hot0 + id as usize]
+    }
+
     /// The g of `id` if touched in this leg.
     #[inline]
     pub fn g(&self, id: u32) -> Option<u32> {
-        let v = self.nodes[id as usize][0];
-        (v >= self.base).then(|| v - self.base)
+        self.g_closed(id).map(|(g, _)| g)
+    }
+
+    /// The g of `id` and whether it is closed, if touched in this leg.
+    #[inline]
+    pub fn g_closed(&self, id: u32) -> Option<(u32, bool)> {
+        let v = self.hot(id);
+        let gb = v & !CLOSED;
+        (gb >= self.base).then(|| (gb - self.base, v & CLOSED != 0))
     }
 
     /// Sets g, parent move and interval of `id` (and clears its closed flag).
     #[inline]
     pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq) {
-        let i = id as usize;
-        let hot = self.base + g.min(BASE_LIMIT - 1);
-        self.nodes[i] = [hot, u32::from(mv & 0x0F), sq.lo2.to_bits(), sq.hi2.to_bits()];
+        let hot = self.base + g.min(BASE_LIMIT - 1 - self.base);
+        let i = self.hot0 + id as usize;
+        self.hot[i] = hot;
+        self.cold[cold_ix(id)] = [u32::from(mv & 0x0F), sq.lo2.to_bits(), sq.hi2.to_bits()];
         self.max_g = self.max_g.max(g);
     }
 
     /// Marks `id` closed.
     #[inline]
     pub fn close(&mut self, id: u32) {
-        self.nodes[id as usize][1] |= u32::from(CLOSED);
+        let i = self.hot0 + id as usize;
+        self.hot[i] |= CLOSED;
     }
 
     /// Whether `id` (touched in this leg) is closed.
     #[inline]
     pub fn is_closed(&self, id: u32) -> bool {
-        self.nodes[id as usize][1] & u32::from(CLOSED) != 0
+        self.hot(id) & CLOSED != 0
     }
 
     /// Parent move code of `id`.
     #[inline]
     pub fn mv(&self, id: u32) -> u8 {
-        (self.nodes[id as usize][1] & 0x0F) as u8
+        (self.cold[cold_ix(id)][0] & 0x0F) as u8
     }
 
     /// Squared speed interval of `id`.
     #[inline]
     pub fn sq(&self, id: u32) -> Sq {
-        let [_, _, lo, hi] = self.nodes[id as usize];
+        let [_, lo, hi] = self.cold[cold_ix(id)];
         Sq { lo2: f32::from_bits(lo), hi2: f32::from_bits(hi) }
     }
 
     /// Overwrites the interval of `id` (Algorithm 2).
     #[inline]
     pub fn set_sq(&mut self, id: u32, sq: Sq) {
-        let n = &mut self.nodes[id as usize];
-        n[2] = sq.lo2.to_bits();
-        n[3] = sq.hi2.to_bits();
+        let n = &mut self.cold[cold_ix(id)];
+        n[1] = sq.lo2.to_bits();
+        n[2] = sq.hi2.to_bits();
     }
 }
 
@@ -99,7 +136,7 @@ mod tests {
 
     #[test]
     fn legs_forget_earlier_states() {
-        let mut s = NodeStore::new(8);
+        let mut s = NodeStore::new(32);
         s.begin_leg();
         let sq = Sq { lo2: 0.0, hi2: 4.0 };
         s.set(3, 500, 2, sq);

@@ -1,6 +1,7 @@
 //! A* over `(cell, level, heading)` states with macro moves and a speed interval per state.
 //!
-//! State ids are dense and level-major: `id = ((level · ncells) + cell) · 12 + heading`; the
+//! State ids are dense and level-major: `id = ((anchor · nlev) + level) · 16 + heading`, where
+//! the anchor is the cell the state's final Straight started from (see [`State::id`]); the
 //! per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
 //! [`BucketQueue`] ordered by `(f, g, id)`. An expansion first generates all legal successors
 //! (masks, speed limits), then reads their g values in one batch so the cache misses overlap,
@@ -15,10 +16,10 @@
 
 use super::config::{Heuristic, SpeedAlgorithm, VehicleMode};
 use super::heuristic::GoalHeuristic;
-use super::hex::{HEADINGS, Hex, STEP, turned};
+use super::hex::{Hex, STEP, turned};
 use super::lattice::Lattice;
 use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
-use super::nodes::NodeStore;
+use super::nodes::{NodeStore, SLOTS};
 use super::queue::BucketQueue;
 use super::search_chain::SearchChain;
 use super::speed::{Interval, alg2};
@@ -90,17 +91,35 @@ pub enum SearchFailure {
 }
 
 impl State {
-    /// The dense id.
-    pub fn id(self, ncells: usize) -> u32 {
-        (((self.lev * ncells) + self.cell) * HEADINGS + self.heading) as u32
+    /// The dense id. A state is stored under its *anchor*, the cell its final Straight started
+    /// from (one step back along the heading): `id = ((anchor · nlev) + level) · 16 + heading`
+    /// (slots 12–15 of a block are unused). All same-level successors of a state in cell `c`
+    /// are then anchored at `c`, i.e. lie in one block, instead of in seven different cells.
+    pub fn id(self, lat: &Lattice) -> u32 {
+        let anchor = lat.step(self.cell, turned(self.heading, 6));
+        block_id(lat.win.nlev, self.lev, anchor) + self.heading as u32
     }
     /// From a dense id.
-    pub fn from_id(id: u32, ncells: usize) -> State {
-        // 32-bit divisions: ids are u32 and so is every cell count that fits MAX_STATES.
-        let cl = id / HEADINGS as u32;
-        let n = ncells as u32;
-        State { cell: (cl % n) as usize, lev: (cl / n) as usize, heading: (id % 12) as usize }
+    pub fn from_id(id: u32, lat: &Lattice) -> State {
+        decode(lat, lat.win.nlev, id).0
     }
+}
+
+/// The first id of the block of nodes anchored at `(lev, anchor)`.
+#[inline]
+fn block_id(nlev: usize, lev: usize, anchor: usize) -> u32 {
+    ((anchor * nlev + lev) as u32) << 4
+}
+
+/// The state of `id` and the hex of its cell.
+#[inline]
+fn decode(lat: &Lattice, nlev: usize, id: u32) -> (State, Hex) {
+    // 32-bit division: ids are u32 and so is every cell count that fits MAX_STATES.
+    let (cl, n) = (id >> 4, nlev as u32);
+    let (anchor, lev, heading) = ((cl / n) as usize, (cl % n) as usize, (id & 15) as usize);
+    let ha = lat.hex_of(anchor);
+    let cell = lat.step_par(anchor, (ha.r & 1) as usize, heading);
+    (State { cell, lev, heading }, offset(ha, heading, 1))
 }
 
 /// The predecessor of `s` reached by move `mv` (inverse of the successor rule).
@@ -154,7 +173,7 @@ impl Searcher {
     /// list whose f-values span at most `span` cost units.
     pub fn new(lat: &Lattice, span: u32) -> Self {
         Searcher {
-            nodes: NodeStore::new(lat.win.nstates()),
+            nodes: NodeStore::new(lat.win.ncells() * lat.win.nlev * SLOTS as usize),
             queue: BucketQueue::new(span),
             heap: BucketQueue::new_heap(),
             stack: Vec::new(),
@@ -185,7 +204,7 @@ impl Searcher {
         let goal_hex = lat.hex_of(q.goal.0);
         let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
         let ncells = lat.win.ncells();
-        let start_id = q.start.id(ncells);
+        let start_id = q.start.id(lat);
         self.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
         self.queue.reset(f0, labels_cannot_bind(q));
@@ -203,22 +222,22 @@ impl Searcher {
         };
         let mut cands = [Cand::default(); 9];
         while let Some((g, id)) = self.queue.pop() {
-            if self.nodes.g(id) != Some(g) || self.nodes.is_closed(id) {
+            if self.nodes.g_closed(id) != Some((g, false)) {
                 continue;
             }
             self.nodes.close(id);
             ctx.expansions += 1;
-            let s = State::from_id(id, ncells);
+            let (s, hex) = decode(lat, lat.win.nlev, id);
             if ctx.is_goal(s.cell, s.lev, s.heading) {
                 return Ok(self.reconstruct(&ctx, id, g));
             }
             if ctx.expansions >= q.budget {
                 return Err(SearchFailure::OverBudget { expansions: ctx.expansions });
             }
-            let n = generate(&mut ctx, s, g, self.nodes.sq(id), &mut cands);
+            let n = generate(&mut ctx, (s, hex), g, self.nodes.sq(id), &mut cands);
             let mut old = [None; 9];
             for (o, c) in old.iter_mut().zip(&cands[..n]) {
-                *o = self.nodes.g(c.id);
+                *o = self.nodes.g_closed(c.id);
             }
             // Relax in reverse generation order: in LIFO mode the Straight (generated first) is
             // then pushed last and popped first, so equal-cost paths keep going straight
@@ -234,14 +253,14 @@ impl Searcher {
     }
 
     #[inline]
-    fn relax(&mut self, c: &Ctx, cand: &Cand, g_old: Option<u32>) {
-        if let Some(g_old) = g_old {
+    fn relax(&mut self, c: &Ctx, cand: &Cand, old: Option<(u32, bool)>) {
+        if let Some((g_old, closed)) = old {
             if cand.g > g_old {
                 return;
             }
-            // Consistent heuristics never improve a closed state; check the flag only where it
-            // can matter (equal g, or an inconsistent heuristic).
-            if (cand.g == g_old || c.inconsistent) && self.nodes.is_closed(cand.id) {
+            // Consistent heuristics never improve a closed state; the flag matters only at
+            // equal g, or with an inconsistent heuristic.
+            if (cand.g == g_old || c.inconsistent) && closed {
                 return;
             }
             if cand.g == g_old {
@@ -279,14 +298,14 @@ impl Searcher {
             if mv == START_MOVE {
                 break;
             }
-            let s = State::from_id(id, c.ncells);
+            let s = State::from_id(id, c.lat);
             let p = parent_state(c.lat, c.q.table.mode, s, mv)
                 .expect("parent of a reached state is in the window");
-            id = p.id(c.ncells);
+            id = p.id(c.lat);
         }
         let ids: Vec<u32> = self.stack.iter().rev().copied().collect();
         LegPath {
-            states: ids.iter().map(|&i| State::from_id(i, c.ncells)).collect(),
+            states: ids.iter().map(|&i| State::from_id(i, c.lat)).collect(),
             moves: ids.iter().map(|&i| self.nodes.mv(i)).collect(),
             intervals: ids.iter().map(|&i| self.nodes.sq(i).to_iv()).collect(),
             cost,
@@ -319,7 +338,7 @@ impl Out<'_> {
     fn emit(
         &mut self,
         c: &mut Ctx,
-        (cell, lev, hd): (usize, usize, usize),
+        (id, cell, lev, hd): (u32, usize, usize, usize),
         hex: Hex,
         g: u32,
         sq: Option<Sq>,
@@ -335,7 +354,6 @@ impl Out<'_> {
                 None => return,
             }
         }
-        let id = State { cell, lev, heading: hd }.id(c.ncells);
         self.cands[self.n] = Cand { id, hex, lev: lev as u32, g, sq, mv };
         self.n += 1;
     }
@@ -344,15 +362,16 @@ impl Out<'_> {
 /// Generates the legal, speed-feasible successors of `s` (cost so far `g`, interval `iv`):
 /// Straight and Turn+Straight on the level, then Pitch+Straight.
 #[inline]
-fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usize {
+fn generate(c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usize {
     let (lat, t) = (c.lat, &c.q.table);
     let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
-    let hex = lat.hex_of(s.cell);
+    // Every same-level successor is anchored at this cell.
+    let block = block_id(c.nlev, s.lev, s.cell);
     let col_par = (hex.r & 1) as usize;
     let (h, par) = (s.heading, s.heading & 1);
     let mut out = Out { cands, n: 0 };
     if mask >> h & 1 != 0 {
-        let to = (lat.step_par(s.cell, col_par, h), s.lev, h);
+        let to = (block + h as u32, lat.step_par(s.cell, col_par, h), s.lev, h);
         out.emit(c, to, offset(hex, h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
     }
     for mv in 1..7u8 {
@@ -361,7 +380,7 @@ fn generate(c: &mut Ctx, s: State, g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usi
         let Some(lim) = t.lim_t[(k.unsigned_abs() - 1) as usize] else { continue };
         if mask >> h2 & 1 != 0 {
             let sq = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
-            let to = (lat.step_par(s.cell, col_par, h2), s.lev, h2);
+            let to = (block + h2 as u32, lat.step_par(s.cell, col_par, h2), s.lev, h2);
             out.emit(c, to, offset(hex, h2, 1), g + t.cost_s[h2 & 1], sq, mv);
         }
     }
@@ -396,7 +415,8 @@ fn generate_pitch(
         let sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
         if t.mode == VehicleMode::Vtol {
             if mask2 >> h & 1 != 0 {
-                let to = (lat.step_par(s.cell, col_par, h), lev2, h);
+                let id = block_id(c.nlev, lev2, s.cell) + h as u32;
+                let to = (id, lat.step_par(s.cell, col_par, h), lev2, h);
                 out.emit(c, to, offset(hex, h, 1), g + t.cost_p[0] + t.cost_s[par], sq(), mv);
             }
         } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
@@ -404,7 +424,8 @@ fn generate_pitch(
             if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
                 let c2 = lat.step_par(c1, col_par ^ (STEP[h].1 & 1) as usize, h);
                 let g2 = g + t.cost_p[par] + t.cost_s[par];
-                out.emit(c, (c2, lev2, h), offset(hex, h, 2), g2, sq(), mv);
+                let id = block_id(c.nlev, lev2, c1) + h as u32;
+                out.emit(c, (id, c2, lev2, h), offset(hex, h, 2), g2, sq(), mv);
             }
         }
     }

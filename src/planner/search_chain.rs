@@ -29,8 +29,8 @@ impl SearchChain<'_> {
         if mv == START_MOVE {
             return None;
         }
-        let n = self.lat.win.ncells();
-        parent_state(self.lat, self.table.mode, State::from_id(id, n), mv).map(|p| p.id(n))
+        let s = State::from_id(id, self.lat);
+        parent_state(self.lat, self.table.mode, s, mv).map(|p| p.id(self.lat))
     }
 
     fn mid_step(&self, mv: u8) -> Step {
@@ -75,7 +75,7 @@ impl SpeedChain for SearchChain<'_> {
                 lim: Interval::new(0.0, f64::INFINITY),
             };
         }
-        let h = State::from_id(id, self.lat.win.ncells()).heading;
+        let h = State::from_id(id, self.lat).heading;
         let s_m = step_len_cells(h) * self.lat.cell_m;
         Step { kind: StepKind::Straight, s_m, lim: self.table.limits.straight }
     }
