@@ -24,6 +24,19 @@ pub const NMOVES: usize = 9;
 pub const MOVES: [(i32, i32); NMOVES] =
     [(0, 0), (-3, 0), (-2, 0), (-1, 0), (1, 0), (2, 0), (3, 0), (0, 1), (0, -1)];
 
+/// The larger of two finite values: one `maxss`, without `f32::max`'s NaN handling (the
+/// search never produces NaN: limits are finite and squares of finite speeds).
+#[inline]
+fn fmax(a: f32, b: f32) -> f32 {
+    if a > b { a } else { b }
+}
+
+/// The smaller of two finite values (see [`fmax`]).
+#[inline]
+fn fmin(a: f32, b: f32) -> f32 {
+    if a < b { a } else { b }
+}
+
 /// Squared-speed interval used inside the search (m²/s², f32 for compact nodes).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sq {
@@ -45,7 +58,7 @@ impl Sq {
     /// Intersection (constant-speed maneuver), `None` when empty.
     #[inline]
     pub fn meet(self, o: Sq) -> Option<Sq> {
-        let r = Sq { lo2: self.lo2.max(o.lo2), hi2: self.hi2.min(o.hi2) };
+        let r = Sq { lo2: fmax(self.lo2, o.lo2), hi2: fmin(self.hi2, o.hi2) };
         (r.lo2 <= r.hi2).then_some(r)
     }
 }
@@ -148,8 +161,8 @@ impl MoveTable {
     #[inline]
     pub fn straight(&self, iv: Sq, par: usize) -> Option<Sq> {
         let r = Sq {
-            lo2: self.lim_s.lo2.max(iv.lo2 - self.dec2s[par]),
-            hi2: self.lim_s.hi2.min(iv.hi2 + self.acc2s[par]),
+            lo2: fmax(self.lim_s.lo2, iv.lo2 - self.dec2s[par]),
+            hi2: fmin(self.lim_s.hi2, iv.hi2 + self.acc2s[par]),
         };
         (r.lo2 <= r.hi2).then_some(r)
     }

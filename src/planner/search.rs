@@ -16,7 +16,7 @@
 
 use super::config::{Heuristic, SpeedAlgorithm, VehicleMode};
 use super::heuristic::GoalHeuristic;
-use super::hex::{Hex, STEP, turned};
+use super::hex::{HEADINGS, Hex, STEP, turned};
 use super::lattice::Lattice;
 use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
 use super::nodes::{NodeStore, SLOTS};
@@ -374,12 +374,17 @@ fn generate(c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq, cands: &mut [Ca
         let to = (block + h as u32, lat.step_par(s.cell, col_par, h), s.lev, h);
         out.emit(c, to, offset(hex, h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
     }
+    // A turn by ±k has one speed limit and one Straight parity, hence one interval. The
+    // `None` of a forbidden turn and of a speed-refused one differ only in the reject count.
+    let turn_sq: [Option<Option<Sq>>; 3] = std::array::from_fn(|i| {
+        let lim = t.lim_t[i]?;
+        Some(iv.meet(lim).and_then(|it| t.straight(it, par ^ ((i + 1) & 1))))
+    });
     for mv in 1..7u8 {
         let k = MOVES[mv as usize].0;
-        let h2 = turned(h, k);
-        let Some(lim) = t.lim_t[(k.unsigned_abs() - 1) as usize] else { continue };
+        let h2 = (h + (HEADINGS as i32 + k) as usize) % HEADINGS;
+        let Some(sq) = turn_sq[(k.unsigned_abs() - 1) as usize] else { continue };
         if mask >> h2 & 1 != 0 {
-            let sq = iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
             let to = (block + h2 as u32, lat.step_par(s.cell, col_par, h2), s.lev, h2);
             out.emit(c, to, offset(hex, h2, 1), g + t.cost_s[h2 & 1], sq, mv);
         }
@@ -405,6 +410,7 @@ fn generate_pitch(
 ) {
     let (lat, t) = (c.lat, &c.q.table);
     let (h, par) = (s.heading, s.heading & 1);
+    let sq = iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
     for mv in 7..9u8 {
         let lev2 = s.lev as i32 + MOVES[mv as usize].1;
         if lev2 < 0 || lev2 >= c.nlev as i32 {
@@ -412,12 +418,11 @@ fn generate_pitch(
         }
         let lev2 = lev2 as usize;
         let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
-        let sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
         if t.mode == VehicleMode::Vtol {
             if mask2 >> h & 1 != 0 {
                 let id = block_id(c.nlev, lev2, s.cell) + h as u32;
                 let to = (id, lat.step_par(s.cell, col_par, h), lev2, h);
-                out.emit(c, to, offset(hex, h, 1), g + t.cost_p[0] + t.cost_s[par], sq(), mv);
+                out.emit(c, to, offset(hex, h, 1), g + t.cost_p[0] + t.cost_s[par], sq, mv);
             }
         } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
             let c1 = lat.step_par(s.cell, col_par, h);
@@ -425,7 +430,7 @@ fn generate_pitch(
                 let c2 = lat.step_par(c1, col_par ^ (STEP[h].1 & 1) as usize, h);
                 let g2 = g + t.cost_p[par] + t.cost_s[par];
                 let id = block_id(c.nlev, lev2, c1) + h as u32;
-                out.emit(c, (id, c2, lev2, h), offset(hex, h, 2), g2, sq(), mv);
+                out.emit(c, (id, c2, lev2, h), offset(hex, h, 2), g2, sq, mv);
             }
         }
     }
