@@ -1,8 +1,8 @@
 //! A* over `(cell, level, heading)` states with macro moves and a speed interval per state.
 //!
-//! State ids are dense and level-major: `id = ((anchor · nlev) + level) · 16 + heading`, where
-//! the anchor is the cell the state's final Straight started from (see [`State::id`]); the
-//! per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
+//! State ids are dense, with a cell's levels adjacent:
+//! `id = ((anchor · nlev) + level) · 16 + heading`, where the anchor is the cell the state's
+//! final Straight started from (see [`State::id`]); the per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
 //! [`BucketQueue`] ordered by `(f, g, id)`. An expansion first generates all legal successors
 //! (masks, speed limits), then reads their g values in one batch so the cache misses overlap,
 //! then relaxes them.
