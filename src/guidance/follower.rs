@@ -103,18 +103,8 @@ impl PathFollower {
         pos: &Vector3<f64>,
         yaw: f64,
     ) -> Setpoint {
-        let err = (target - pos).xy();
-        let mut vel = err * g.pos_p_per_s;
-        let n = vel.norm();
-        if n > g.reposition_speed_mps {
-            vel *= g.reposition_speed_mps / n;
-        }
-        Setpoint {
-            alt_ref_m: -target.z,
-            climb_ref_mps: 0.0,
-            vel_ref_ne_mps: vel,
-            yaw_ref_rad: *self.yaw_ref_rad.get_or_insert(yaw),
-        }
+        let yaw_ref = *self.yaw_ref_rad.get_or_insert(yaw);
+        hold_setpoint(g, target, pos, yaw_ref)
     }
 
     fn track(
@@ -193,4 +183,20 @@ fn corner_speed(path: &RefPath, bi: usize, dir_in: &Vector2<f64>, g: &GuidanceGa
             if k < 1e-6 { f64::INFINITY } else { (g.corner_mps2 * g.corner_m / k).sqrt() }
         }
     }
+}
+
+/// The setpoint that holds `target` (NED, m) from `pos`: horizontal velocity proportional to the
+/// error (`HCTL_POS_P`), capped at `HCTL_REPOS_V`; the target's altitude; heading `yaw_rad`.
+pub(crate) fn hold_setpoint(
+    g: &GuidanceGains,
+    target: &Vector3<f64>,
+    pos: &Vector3<f64>,
+    yaw_rad: f64,
+) -> Setpoint {
+    let mut vel = (target - pos).xy() * g.pos_p_per_s;
+    let n = vel.norm();
+    if n > g.reposition_speed_mps {
+        vel *= g.reposition_speed_mps / n;
+    }
+    Setpoint { alt_ref_m: -target.z, climb_ref_mps: 0.0, vel_ref_ne_mps: vel, yaw_ref_rad: yaw_rad }
 }

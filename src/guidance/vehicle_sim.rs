@@ -11,7 +11,7 @@ use super::follower::{PathFollower, PathStatus};
 use crate::control::{ControlError, FlightController, Gains, Setpoint};
 use crate::dynamics::{Actuators, Airframe, Disturbances, HeliModel, RigidBodyState, SimConfig};
 use crate::time::{SimDuration, SimTime};
-use nalgebra::{Vector2, Vector3};
+use nalgebra::Vector3;
 
 /// Why a simulation step failed.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
@@ -167,18 +167,7 @@ impl HeliSim {
     }
 
     fn hold(&self, target: &Vector3<f64>, pos: &Vector3<f64>, yaw_rad: f64) -> Setpoint {
-        let g = &self.gains.guidance;
-        let mut vel: Vector2<f64> = (target - pos).xy() * g.pos_p_per_s;
-        let n = vel.norm();
-        if n > g.reposition_speed_mps {
-            vel *= g.reposition_speed_mps / n;
-        }
-        Setpoint {
-            alt_ref_m: -target.z,
-            climb_ref_mps: 0.0,
-            vel_ref_ne_mps: vel,
-            yaw_ref_rad: yaw_rad,
-        }
+        super::follower::hold_setpoint(&self.gains.guidance, target, pos, yaw_rad)
     }
 
     fn fixed_actuators(&self, cmd: &Command) -> Actuators {
