@@ -8,7 +8,7 @@
 use super::MavId;
 use super::command::CommandRequest;
 use mavlink::dialects::common::MavMessage;
-use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message};
+use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, Message};
 
 /// MAVLink id of COMMAND_INT.
 const MSG_COMMAND_INT: u32 = 75;
@@ -150,9 +150,6 @@ fn frame_v2(header: MavHeader, msgid: u32, payload: &[u8], extra_crc: u8) -> Vec
     f.extend_from_slice(&crc.to_le_bytes());
     f
 }
-
-/// The MAVLink version of decoded frames we emit (always 2).
-pub const EMIT_VERSION: MavlinkVersion = MavlinkVersion::V2;
 
 #[cfg(test)]
 mod tests {

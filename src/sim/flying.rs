@@ -126,7 +126,6 @@ impl SimWorld {
                     out.push(Outbound::msg(Dest::AllLinks, mission_current(&self.state)));
                 }
                 OpEvent::Reached(seq) if self.state.mode == FlightMode::Mission => {
-                    self.last_reached = Some(seq);
                     out.push(Outbound::msg(Dest::AllLinks, mission_item_reached(seq)));
                 }
                 OpEvent::Disarm => {
@@ -155,7 +154,7 @@ impl SimWorld {
     /// Steps physics and mission logic up to `target`, emitting telemetry at its due times.
     pub(super) fn fly_until(&mut self, target: SimTime, out: &mut Vec<Outbound>) {
         while self.now < target {
-            let due = self.telemetry_deadline().unwrap_or(target).max(self.now + SimDuration(1));
+            let due = self.next_deadline().unwrap_or(target).max(self.now + SimDuration(1));
             let next = target.min(self.now + LOGIC_TICK).min(due);
             if let Err(e) = self.flight.step_to(next) {
                 self.say(
@@ -169,7 +168,7 @@ impl SimWorld {
             self.now = next;
             let events = self.flight.tick(next);
             self.on_flight_events(events, out);
-            self.sync_from_flight(LOGIC_TICK.min(next.saturating_since(self.last_sync)));
+            self.sync_from_flight(next.saturating_since(self.last_sync));
             self.emit_due(out);
         }
     }

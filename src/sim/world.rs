@@ -71,8 +71,6 @@ pub struct SimWorld {
     pub(super) frame: LocalFrame,
     /// Cruise speed set by DO_CHANGE_SPEED, m/s.
     pub(super) speed_override_mps: Option<f64>,
-    /// Last mission item reached.
-    pub(super) last_reached: Option<u16>,
     /// Largest cross-track error seen, m.
     pub(super) max_cross_track_m: f64,
     /// When the vehicle state was last synchronised from the flight.
@@ -105,7 +103,6 @@ impl SimWorld {
             fcfg,
             frame: LocalFrame::new(cfg.home),
             speed_override_mps: None,
-            last_reached: None,
             max_cross_track_m: 0.0,
             last_sync: SimTime::ZERO,
             pending_takeoff_alt_m: None,
@@ -313,11 +310,6 @@ impl SimWorld {
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
         self.fly_until(now, out);
         self.emit_due(out);
-    }
-
-    /// The earliest stream or protocol deadline.
-    pub(super) fn telemetry_deadline(&self) -> Option<SimTime> {
-        self.next_deadline()
     }
 
     /// Emits what is due at `self.now`: protocol retries and telemetry.
