@@ -298,3 +298,33 @@ fn a_hold_waypoint_turns_to_its_yaw() {
     }
     assert!(best_err_deg < 5.0, "heading during the hold came within {best_err_deg:.1}° of 90°");
 }
+
+#[test]
+fn qgroundcontrol_pause_holds_in_place_and_resume_finishes() {
+    let mut w = world(store(square_mission(), vec![]));
+    arm(&mut w);
+    mission_mode(&mut w);
+    let mut out = Vec::new();
+    // Fly until the first waypoint is behind us, then pause as QGroundControl does.
+    while w.now() < SimTime(300_000_000) && w.state().mission_seq < 3 {
+        w.advance(w.now() + SimDuration::from_millis(100), &mut out);
+        out.clear();
+    }
+    let nan = f32::NAN;
+    let pause =
+        command_long(MavCmd::MAV_CMD_DO_REPOSITION, ME, [-1.0, 1.0, 0.0, nan, nan, nan, nan]);
+    assert_eq!(ack_of(&send(&mut w, pause)), Some(MavResult::MAV_RESULT_ACCEPTED));
+    assert_eq!(w.state().mode, FlightMode::Hold);
+    assert_eq!(w.state().mission_state, MissionState::Paused);
+    let t_pause = w.now();
+    w.advance(t_pause + SimDuration::from_secs(5), &mut out);
+    let at = w.true_pos_ned_m();
+    w.advance(t_pause + SimDuration::from_secs(20), &mut out);
+    out.clear();
+    assert!((w.true_pos_ned_m() - at).norm() < 3.0, "holds where it paused");
+    // Resume (MAVSDK start_mission / QGC "continue"): the rest of the mission is flown.
+    assert_eq!(mission_mode(&mut w), Some(MavResult::MAV_RESULT_ACCEPTED));
+    let f = fly(&mut w, 900);
+    assert!(f.reached.contains(&4), "the mission finished after the resume: {:?}", f.reached);
+    assert!(!w.state().armed);
+}
