@@ -46,30 +46,64 @@ impl GoalHeuristic {
     }
 
     /// The estimate for cell `h` at window level `level`.
+    ///
+    /// Branch-free: the cube differences sum to zero, so the largest absolute one is the sum of
+    /// the other two, i.e. `m3 = (|Δq| + |Δr| + |Δs|) / 2` and `m2 = m3 − m1`; then
+    /// `D·m1 + E·(m2 − m1) = E·m3 − (2E − D)·m1` with only `m1 = min` to find.
     #[inline]
     pub fn eval(&self, h: Hex, level: i32) -> u32 {
         let dq = (h.q - self.goal.q).unsigned_abs();
         let dr = (h.r - self.goal.r).unsigned_abs();
         let ds = (h.q + h.r - self.goal.q - self.goal.r).unsigned_abs();
         let dl = (level - self.goal_level).unsigned_abs();
-        let (lo, hi) = if dq < dr { (dq, dr) } else { (dr, dq) };
-        let (m1, m2, m3) = if ds < lo {
-            (ds, lo, hi)
-        } else if ds < hi {
-            (lo, ds, hi)
-        } else {
-            (lo, hi, ds)
-        };
+        let m3 = (dq + dr + ds) >> 1;
+        let m1 = dq.min(dr).min(ds);
         match self.kind {
             Heuristic::Zero => 0,
             Heuristic::Vancouver => self.edge * m3 + self.pitch * dl,
             Heuristic::Dodecagonal => {
-                let horiz = self.diag * m1 + self.edge * (m2 - m1);
+                let horiz = self.edge * m3 - (2 * self.edge - self.diag) * m1;
                 if self.ctol {
                     let v = f64::from(self.pitch * dl);
                     (f64::from(horiz).hypot(v)).floor() as u32
                 } else {
                     horiz + self.pitch * dl
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The definition with the sorted differences `m1 ≤ m2 ≤ m3`.
+    fn by_sorting(h: Hex, goal: Hex, dl: u32, kind: Heuristic) -> u32 {
+        let mut m =
+            [(h.q - goal.q).abs(), (h.r - goal.r).abs(), (h.q + h.r - goal.q - goal.r).abs()];
+        m.sort_unstable();
+        let [m1, m2, m3] = m.map(|x| x as u32);
+        match kind {
+            Heuristic::Zero => 0,
+            Heuristic::Vancouver => 10_000 * m3 + 7_500 * dl,
+            Heuristic::Dodecagonal => 17_321 * m1 + 10_000 * (m2 - m1) + 7_500 * dl,
+        }
+    }
+
+    #[test]
+    fn branch_free_form_equals_the_sorted_definition() {
+        let goal = Hex::new(3, -5);
+        for kind in [Heuristic::Zero, Heuristic::Vancouver, Heuristic::Dodecagonal] {
+            let heur =
+                GoalHeuristic::new(kind, VehicleMode::Vtol, goal, 2, (10_000, 17_321, 7_500));
+            for q in -20..20 {
+                for r in -20..20 {
+                    for lev in 0..5 {
+                        let h = Hex::new(q, r);
+                        let want = by_sorting(h, goal, (lev - 2i32).unsigned_abs(), kind);
+                        assert_eq!(heur.eval(h, lev), want, "{kind:?} at {h:?} level {lev}");
+                    }
                 }
             }
         }
