@@ -147,8 +147,6 @@ pub struct Searcher {
 #[derive(Debug, Clone, Copy, Default)]
 struct Cand {
     id: u32,
-    hex: Hex,
-    lev: u32,
     g: u32,
     sq: Sq,
     mv: u8,
@@ -215,6 +213,7 @@ impl Searcher {
             heur,
             nlev: lat.win.nlev,
             ncells,
+            goal_ids: goal_ids(lat, q),
             target: q.target.map(Sq::from_iv),
             inconsistent: q.heuristic == Heuristic::Vancouver,
             expansions: 0,
@@ -228,7 +227,7 @@ impl Searcher {
             self.nodes.close(id);
             ctx.expansions += 1;
             let (s, hex) = decode(lat, lat.win.nlev, id);
-            if ctx.is_goal(s.cell, s.lev, s.heading) {
+            if ctx.is_goal(id) {
                 return Ok(self.reconstruct(&ctx, id, g));
             }
             if ctx.expansions >= q.budget {
@@ -243,7 +242,7 @@ impl Searcher {
             // then pushed last and popped first, so equal-cost paths keep going straight
             // instead of zig-zagging between edge and diagonal moves.
             for (c, o) in cands[..n].iter().zip(old).rev() {
-                self.relax(&ctx, c, o);
+                self.relax(&ctx, c, o, (hex, s.lev));
             }
         }
         Err(SearchFailure::Unreachable {
@@ -253,7 +252,7 @@ impl Searcher {
     }
 
     #[inline]
-    fn relax(&mut self, c: &Ctx, cand: &Cand, old: Option<(u32, bool)>) {
+    fn relax(&mut self, c: &Ctx, cand: &Cand, old: Option<(u32, bool)>, from: (Hex, usize)) {
         if let Some((g_old, closed)) = old {
             if cand.g > g_old {
                 return;
@@ -277,7 +276,12 @@ impl Searcher {
             }
         }
         self.nodes.set(cand.id, cand.g, cand.mv, cand.sq);
-        let f = cand.g + c.heur.eval(cand.hex, cand.lev as i32);
+        // The successor's cell and level follow from its heading and move (a CTOL climb
+        // covers two cells); only queued successors need them.
+        let dl = MOVES[cand.mv as usize].1;
+        let steps = if dl != 0 && c.q.table.mode == VehicleMode::Ctol { 2 } else { 1 };
+        let hex = offset(from.0, (cand.id & 15) as usize, steps);
+        let f = cand.g + c.heur.eval(hex, from.1 as i32 + dl);
         self.queue.push(f, cand.g, cand.id);
         self.faithful(c, cand.id);
     }
@@ -335,26 +339,18 @@ struct Out<'a> {
 impl Out<'_> {
     /// Adds a geometrically legal successor; `sq = None` means its speed limits refused it.
     #[inline]
-    fn emit(
-        &mut self,
-        c: &mut Ctx,
-        (id, cell, lev, hd): (u32, usize, usize, usize),
-        hex: Hex,
-        g: u32,
-        sq: Option<Sq>,
-        mv: u8,
-    ) {
+    fn emit(&mut self, c: &mut Ctx, id: u32, g: u32, sq: Option<Sq>, mv: u8) {
         let Some(mut sq) = sq else {
             c.speed_rejects += 1;
             return;
         };
-        if c.is_goal(cell, lev, hd) {
+        if c.is_goal(id) {
             match c.target.map_or(Some(sq), |t| sq.meet(t)) {
                 Some(x) => sq = x,
                 None => return,
             }
         }
-        self.cands[self.n] = Cand { id, hex, lev: lev as u32, g, sq, mv };
+        self.cands[self.n] = Cand { id, g, sq, mv };
         self.n += 1;
     }
 }
@@ -371,25 +367,32 @@ fn generate(c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq, cands: &mut [Ca
     let (h, par) = (s.heading, s.heading & 1);
     let mut out = Out { cands, n: 0 };
     if mask >> h & 1 != 0 {
-        let to = (block + h as u32, lat.step_par(s.cell, col_par, h), s.lev, h);
-        out.emit(c, to, offset(hex, h, 1), g + t.cost_s[par], t.straight(iv, par), 0);
+        out.emit(c, block + h as u32, g + t.cost_s[par], t.straight(iv, par), 0);
     }
     // A turn by ±k has one speed limit and one Straight parity, hence one interval. The
     // `None` of a forbidden turn and of a speed-refused one differ only in the reject count.
-    let turn_sq: [Option<Option<Sq>>; 3] = std::array::from_fn(|i| {
+    // Three locals and six unrolled calls (move codes 1..=6 turn by −3..=−1, 1..=3) keep the
+    // intervals in registers.
+    let turn_sq = |i: usize| {
         let lim = t.lim_t[i]?;
         Some(iv.meet(lim).and_then(|it| t.straight(it, par ^ ((i + 1) & 1))))
-    });
-    for mv in 1..7u8 {
-        let k = MOVES[mv as usize].0;
-        let h2 = (h + (HEADINGS as i32 + k) as usize) % HEADINGS;
-        let Some(sq) = turn_sq[(k.unsigned_abs() - 1) as usize] else { continue };
-        if mask >> h2 & 1 != 0 {
-            let to = (block + h2 as u32, lat.step_par(s.cell, col_par, h2), s.lev, h2);
-            out.emit(c, to, offset(hex, h2, 1), g + t.cost_s[h2 & 1], sq, mv);
+    };
+    let (t1, t2, t3) = (turn_sq(0), turn_sq(1), turn_sq(2));
+    let mut turn = |mv: u8, sq: Option<Option<Sq>>, dh: usize| {
+        let h2 = if h + dh >= HEADINGS { h + dh - HEADINGS } else { h + dh };
+        if let Some(sq) = sq
+            && mask >> h2 & 1 != 0
+        {
+            out.emit(c, block + h2 as u32, g + t.cost_s[h2 & 1], sq, mv);
         }
-    }
-    generate_pitch(c, s, (g, iv, mask), (hex, col_par), &mut out);
+    };
+    turn(1, t3, HEADINGS - 3);
+    turn(2, t2, HEADINGS - 2);
+    turn(3, t1, HEADINGS - 1);
+    turn(4, t1, 1);
+    turn(5, t2, 2);
+    turn(6, t3, 3);
+    generate_pitch(c, s, (g, iv, mask), col_par, &mut out);
     out.n
 }
 
@@ -405,7 +408,7 @@ fn generate_pitch(
     c: &mut Ctx,
     s: State,
     (g, iv, mask): (u32, Sq, u32),
-    (hex, col_par): (Hex, usize),
+    col_par: usize,
     out: &mut Out,
 ) {
     let (lat, t) = (c.lat, &c.q.table);
@@ -421,16 +424,14 @@ fn generate_pitch(
         if t.mode == VehicleMode::Vtol {
             if mask2 >> h & 1 != 0 {
                 let id = block_id(c.nlev, lev2, s.cell) + h as u32;
-                let to = (id, lat.step_par(s.cell, col_par, h), lev2, h);
-                out.emit(c, to, offset(hex, h, 1), g + t.cost_p[0] + t.cost_s[par], sq, mv);
+                out.emit(c, id, g + t.cost_p[0] + t.cost_s[par], sq, mv);
             }
         } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
             let c1 = lat.step_par(s.cell, col_par, h);
             if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
-                let c2 = lat.step_par(c1, col_par ^ (STEP[h].1 & 1) as usize, h);
                 let g2 = g + t.cost_p[par] + t.cost_s[par];
                 let id = block_id(c.nlev, lev2, c1) + h as u32;
-                out.emit(c, (id, c2, lev2, h), offset(hex, h, 2), g2, sq, mv);
+                out.emit(c, id, g2, sq, mv);
             }
         }
     }
@@ -442,6 +443,9 @@ struct Ctx<'a> {
     heur: GoalHeuristic,
     nlev: usize,
     ncells: usize,
+    /// The id of the goal state with heading `h` at index `h` (`u32::MAX` where that heading
+    /// cannot be a goal): a state is a goal iff its id is there.
+    goal_ids: [u32; SLOTS as usize],
     target: Option<Sq>,
     inconsistent: bool,
     expansions: u32,
@@ -450,7 +454,24 @@ struct Ctx<'a> {
 
 impl Ctx<'_> {
     #[inline]
-    fn is_goal(&self, cell: usize, lev: usize, h: usize) -> bool {
-        cell == self.q.goal.0 && lev == self.q.goal.1 && self.q.goal_heading.is_none_or(|g| g == h)
+    fn is_goal(&self, id: u32) -> bool {
+        self.goal_ids[(id & 15) as usize] == id
     }
+}
+
+/// The ids of the goal states by heading (see `Ctx::goal_ids`). A goal whose anchor would lie
+/// outside the window cannot be reached by any move, so it gets no id.
+fn goal_ids(lat: &Lattice, q: &LegQuery) -> [u32; SLOTS as usize] {
+    let (cell, lev) = q.goal;
+    let par = (lat.hex_of(cell).r & 1) as usize;
+    std::array::from_fn(|h| {
+        let wanted = h < HEADINGS && q.goal_heading.is_none_or(|g| g == h);
+        let anchor = (cell as isize).checked_add(lat.delta[par][turned(h % HEADINGS, 6)]);
+        match anchor {
+            Some(a) if wanted && a >= 0 && (a as usize) < lat.win.ncells() => {
+                block_id(lat.win.nlev, lev, a as usize) + h as u32
+            }
+            _ => u32::MAX,
+        }
+    })
 }
