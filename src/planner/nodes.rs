@@ -80,7 +80,19 @@ impl NodeStore {
     /// The g of `id` and whether it is closed, if touched in this leg.
     #[inline]
     pub fn g_closed(&self, id: u32) -> Option<(u32, bool)> {
-        let v = self.hot(id);
+        self.unpack(self.hot(id))
+    }
+
+    /// The raw hot word of `id` (decode with [`NodeStore::unpack`]); lets a caller load
+    /// several words before using any.
+    #[inline]
+    pub fn hot_word(&self, id: u32) -> u32 {
+        self.hot(id)
+    }
+
+    /// A hot word as `(g, closed)`, `None` when untouched in this leg.
+    #[inline]
+    pub fn unpack(&self, v: u32) -> Option<(u32, bool)> {
         let gb = v & !CLOSED;
         (gb >= self.base).then(|| (gb - self.base, v & CLOSED != 0))
     }

@@ -234,14 +234,17 @@ impl Searcher {
                 return Err(SearchFailure::OverBudget { expansions: ctx.expansions });
             }
             let n = generate(&mut ctx, (s, hex), g, self.nodes.sq(id), &mut cands);
-            let mut old = [None; 9];
+            // Raw words, iterated by reference: copying an array of `Option`s built from
+            // narrower stores stalls store forwarding.
+            let mut old = [0u32; 9];
             for (o, c) in old.iter_mut().zip(&cands[..n]) {
-                *o = self.nodes.g_closed(c.id);
+                *o = self.nodes.hot_word(c.id);
             }
             // Relax in reverse generation order: in LIFO mode the Straight (generated first) is
             // then pushed last and popped first, so equal-cost paths keep going straight
             // instead of zig-zagging between edge and diagonal moves.
-            for (c, o) in cands[..n].iter().zip(old).rev() {
+            for (c, &o) in cands[..n].iter().zip(&old).rev() {
+                let o = self.nodes.unpack(o);
                 self.relax(&ctx, c, o, (hex, s.lev));
             }
         }
