@@ -55,6 +55,16 @@ impl Sq {
     pub fn to_iv(self) -> Interval {
         Interval::new(f64::from(self.lo2.max(0.0)).sqrt(), f64::from(self.hi2.max(0.0)).sqrt())
     }
+    /// Both bounds as one word (`lo2` bits low, `hi2` bits high).
+    #[inline]
+    pub fn to_word(self) -> u64 {
+        u64::from(self.lo2.to_bits()) | (u64::from(self.hi2.to_bits()) << 32)
+    }
+    /// Inverse of [`Sq::to_word`].
+    #[inline]
+    pub fn from_word(w: u64) -> Sq {
+        Sq { lo2: f32::from_bits(w as u32), hi2: f32::from_bits((w >> 32) as u32) }
+    }
     /// Intersection (constant-speed maneuver), `None` when empty.
     #[inline]
     pub fn meet(self, o: Sq) -> Option<Sq> {

@@ -148,7 +148,9 @@ pub struct Searcher {
 struct Cand {
     id: u32,
     g: u32,
-    sq: Sq,
+    /// The interval as one word ([`Sq::to_word`]): written and read with one 8-byte access,
+    /// so the read right after generation forwards from the store.
+    sq: u64,
     mv: u8,
 }
 
@@ -268,17 +270,17 @@ impl Searcher {
             if cand.g == g_old {
                 let old = self.nodes.sq(cand.id);
                 let pm = self.nodes.mv(cand.id);
-                let (a, b) = (cand.sq, old);
+                let (a, b) = (Sq::from_word(cand.sq), old);
                 let better = a.hi2 > b.hi2
                     || (a.hi2 == b.hi2 && (a.lo2 < b.lo2 || (a.lo2 == b.lo2 && cand.mv < pm)));
                 if better {
-                    self.nodes.set(cand.id, cand.g, cand.mv, cand.sq);
+                    self.nodes.set(cand.id, cand.g, cand.mv, a);
                     self.faithful(c, cand.id);
                 }
                 return;
             }
         }
-        self.nodes.set(cand.id, cand.g, cand.mv, cand.sq);
+        self.nodes.set(cand.id, cand.g, cand.mv, Sq::from_word(cand.sq));
         // The successor's cell and level follow from its heading and move (a CTOL climb
         // covers two cells); only queued successors need them.
         let dl = MOVES[cand.mv as usize].1;
@@ -353,7 +355,7 @@ impl Out<'_> {
                 None => return,
             }
         }
-        self.cands[self.n] = Cand { id, g, sq, mv };
+        self.cands[self.n] = Cand { id, g, sq: sq.to_word(), mv };
         self.n += 1;
     }
 }
