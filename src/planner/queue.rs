@@ -17,18 +17,32 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
+/// No entry.
+const NIL: u32 = u32::MAX;
+
 /// Bucket queue keyed by `(f, g, id)`.
+///
+/// The buckets are singly linked lists (newest entry first) in one entry pool, with one `u32`
+/// head per bucket, instead of one `Vec` per bucket: a push touches the head and one pool slot
+/// (reused last-freed first, so usually cached) instead of a vector header and a separate
+/// buffer per bucket. In deep mode the current bucket's list *is* the LIFO stack.
 #[derive(Debug, Clone)]
 pub struct BucketQueue {
-    ring: Vec<Vec<u64>>,
+    heads: Vec<u32>,
+    /// Entry pool: `(g << 32 | id, next entry of the same list)`.
+    pool: Vec<(u64, u32)>,
+    /// First free pool slot (free slots are linked through their `next`).
+    free: u32,
     bits: Vec<u64>,
     mask: u32,
     cur_f: u32,
     cur: BinaryHeap<Reverse<u64>>,
+    /// Deep mode: the current bucket (newest first).
+    cur_list: u32,
+    /// Number of non-empty ring buckets.
     in_ring: usize,
     heap: Option<BinaryHeap<Reverse<(u32, u32, u32)>>>,
     deep: bool,
-    stack: Vec<u64>,
 }
 
 impl BucketQueue {
@@ -36,15 +50,17 @@ impl BucketQueue {
     pub fn new(span: u32) -> Self {
         let size = (span.max(64) as usize + 1).next_power_of_two();
         BucketQueue {
-            ring: vec![Vec::new(); size],
+            heads: vec![NIL; size],
+            pool: Vec::new(),
+            free: NIL,
             bits: vec![0; size.div_ceil(64)],
             mask: (size - 1) as u32,
             cur_f: 0,
             cur: BinaryHeap::new(),
+            cur_list: NIL,
             in_ring: 0,
             heap: None,
             deep: false,
-            stack: Vec::new(),
         }
     }
 
@@ -60,6 +76,23 @@ impl BucketQueue {
         (u64::from(g) << 32) | u64::from(id)
     }
 
+    /// A pool slot holding `key` and linked to `next`.
+    #[inline]
+    fn alloc(&mut self, key: u64, next: u32) -> u32 {
+        match self.pool.get_mut(self.free as usize) {
+            Some(slot) => {
+                let e = self.free;
+                self.free = slot.1;
+                *slot = (key, next);
+                e
+            }
+            None => {
+                self.pool.push((key, next));
+                (self.pool.len() - 1) as u32
+            }
+        }
+    }
+
     /// Empties the queue and sets the current f to `f0` (the start's f). Ties in f go to the
     /// smaller g, then smaller id (`deep = false`, canonical), or last-in first-out
     /// (`deep = true`, fewer expansions when many paths share the optimal cost).
@@ -69,15 +102,17 @@ impl BucketQueue {
             for (w, word) in self.bits.iter_mut().enumerate() {
                 let mut b = *word;
                 while b != 0 {
-                    self.ring[w * 64 + b.trailing_zeros() as usize].clear();
+                    self.heads[w * 64 + b.trailing_zeros() as usize] = NIL;
                     b &= b - 1;
                 }
                 *word = 0;
             }
         }
         self.in_ring = 0;
+        self.pool.clear();
+        self.free = NIL;
         self.cur.clear();
-        self.stack.clear();
+        self.cur_list = NIL;
         if let Some(h) = &mut self.heap {
             h.clear();
         }
@@ -87,7 +122,7 @@ impl BucketQueue {
     /// Whether nothing is queued.
     pub fn is_empty(&self) -> bool {
         self.cur.is_empty()
-            && self.stack.is_empty()
+            && self.cur_list == NIL
             && self.in_ring == 0
             && self.heap.as_ref().is_none_or(|h| h.is_empty())
     }
@@ -99,10 +134,10 @@ impl BucketQueue {
             h.push(Reverse((f, u32::MAX - g, id)));
             return;
         }
+        let k = self.pack(g, id);
         if f <= self.cur_f {
-            let k = self.pack(g, id);
             if self.deep {
-                self.stack.push(k);
+                self.cur_list = self.alloc(k, self.cur_list);
             } else {
                 self.cur.push(Reverse(k));
             }
@@ -110,12 +145,12 @@ impl BucketQueue {
         }
         let f = f.min(self.cur_f + self.mask);
         let b = (f & self.mask) as usize;
-        if self.ring[b].is_empty() {
+        let head = self.heads[b];
+        if head == NIL {
             self.bits[b >> 6] |= 1u64 << (b & 63);
+            self.in_ring += 1;
         }
-        let k = self.pack(g, id);
-        self.ring[b].push(k);
-        self.in_ring += 1;
+        self.heads[b] = self.alloc(k, head);
     }
 
     /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id)`.
@@ -125,7 +160,7 @@ impl BucketQueue {
             return h.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id));
         }
         loop {
-            let top = if self.deep { self.stack.pop() } else { self.cur.pop().map(|Reverse(k)| k) };
+            let top = if self.deep { self.pop_list() } else { self.cur.pop().map(|Reverse(k)| k) };
             if let Some(k) = top {
                 return Some(((k >> 32) as u32, k as u32));
             }
@@ -136,7 +171,19 @@ impl BucketQueue {
         }
     }
 
-    /// Moves to the next non-empty bucket and drains it into the current heap.
+    /// Deep mode: the newest entry of the current bucket, its slot freed.
+    #[inline]
+    fn pop_list(&mut self) -> Option<u64> {
+        let e = self.cur_list;
+        let slot = self.pool.get_mut(e as usize)?;
+        let (k, next) = *slot;
+        slot.1 = self.free;
+        self.free = e;
+        self.cur_list = next;
+        Some(k)
+    }
+
+    /// Moves to the next non-empty bucket and makes it the current one.
     fn advance(&mut self) {
         let size = self.mask as usize + 1;
         let start = ((self.cur_f + 1) & self.mask) as usize;
@@ -153,12 +200,15 @@ impl BucketQueue {
         let b = (start + off) & self.mask as usize;
         self.cur_f = self.cur_f.wrapping_add(1 + off as u32);
         self.bits[b >> 6] &= !(1u64 << (b & 63));
-        let bucket = &mut self.ring[b];
-        self.in_ring -= bucket.len();
+        self.in_ring -= 1;
+        let head = std::mem::replace(&mut self.heads[b], NIL);
         if self.deep {
-            self.stack.append(bucket);
+            self.cur_list = head;
         } else {
-            self.cur.extend(bucket.drain(..).map(Reverse));
+            self.cur_list = head;
+            while let Some(k) = self.pop_list() {
+                self.cur.push(Reverse(k));
+            }
         }
     }
 }
