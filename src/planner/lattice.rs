@@ -82,6 +82,9 @@ pub struct Lattice {
     pub blocked: Vec<bool>,
     /// Legal-Straight bits (bit h = heading h) per `level · ncells + cell`.
     pub masks: Vec<u16>,
+    /// The same masks cell-major, per `cell · nlev + level`: the search reads a cell's masks on
+    /// its own and the neighbouring levels, which are then in one cache line.
+    pub masks_by_cell: Vec<u16>,
     /// Neighbour index offset per column parity and heading.
     pub delta: [[isize; HEADINGS]; 2],
     /// The zones that were rasterised (for errors and drawing).
@@ -106,6 +109,7 @@ impl Lattice {
             level_m,
             blocked: vec![false; n],
             masks: vec![0; n],
+            masks_by_cell: vec![0; n],
             delta,
             zones,
         };
@@ -255,6 +259,12 @@ impl Lattice {
                 continue;
             }
             self.build_layer_masks(layer.start);
+        }
+        let nlev = self.win.nlev;
+        for (l, layer) in self.masks.chunks_exact(ncells).enumerate() {
+            for (cell, &m) in layer.iter().enumerate() {
+                self.masks_by_cell[cell * nlev + l] = m;
+            }
         }
     }
 
