@@ -83,9 +83,6 @@ pub struct Lattice {
     pub blocked: Vec<bool>,
     /// Legal-Straight bits (bit h = heading h) per `level · ncells + cell`.
     pub masks: Vec<u16>,
-    /// The same masks cell-major, per `cell · nlev + level`: the search reads a cell's masks on
-    /// its own and the neighbouring levels, which are then in one cache line.
-    pub masks_by_cell: Vec<u16>,
     /// Neighbour index offset per column parity and heading.
     pub delta: [[isize; HEADINGS]; 2],
     /// Division by the window's column count (cell index → row, column).
@@ -114,7 +111,6 @@ impl Lattice {
             level_m,
             blocked: vec![false; n],
             masks: vec![0; n],
-            masks_by_cell: vec![0; n],
             delta,
             col_div: DivU32::new(win.ncols as u32),
             lev_div: DivU32::new(win.nlev as u32),
@@ -265,12 +261,6 @@ impl Lattice {
                 continue;
             }
             self.build_layer_masks(layer.start);
-        }
-        let nlev = self.win.nlev;
-        for (l, layer) in self.masks.chunks_exact(ncells).enumerate() {
-            for (cell, &m) in layer.iter().enumerate() {
-                self.masks_by_cell[cell * nlev + l] = m;
-            }
         }
     }
 

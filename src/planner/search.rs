@@ -204,6 +204,7 @@ impl Searcher {
         let costs = (t.cost_s[0], t.cost_s[1], t.cost_vert);
         let goal_hex = lat.hex_of(q.goal.0);
         let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
+        let ncells = lat.win.ncells();
         let start_id = q.start.id(lat);
         self.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
@@ -214,6 +215,7 @@ impl Searcher {
             q,
             heur,
             nlev: lat.win.nlev,
+            ncells,
             goal_ids: goal_ids(lat, q),
             target: q.target.map(Sq::from_iv),
             inconsistent: q.heuristic == Heuristic::Vancouver,
@@ -364,7 +366,7 @@ impl Out<'_> {
 #[inline]
 fn generate(c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usize {
     let (lat, t) = (c.lat, &c.q.table);
-    let mask = u32::from(lat.masks_by_cell[s.cell * c.nlev + s.lev]);
+    let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
     // Every same-level successor is anchored at this cell.
     let block = block_id(c.nlev, s.lev, s.cell);
     let col_par = (hex.r & 1) as usize;
@@ -424,7 +426,7 @@ fn generate_pitch(
             continue;
         }
         let lev2 = lev2 as usize;
-        let mask2 = u32::from(lat.masks_by_cell[s.cell * c.nlev + lev2]);
+        let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
         if t.mode == VehicleMode::Vtol {
             if mask2 >> h & 1 != 0 {
                 let id = block_id(c.nlev, lev2, s.cell) + h as u32;
@@ -432,7 +434,7 @@ fn generate_pitch(
             }
         } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
             let c1 = lat.step_par(s.cell, col_par, h);
-            if u32::from(lat.masks_by_cell[c1 * c.nlev + lev2]) >> h & 1 != 0 {
+            if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
                 let g2 = g + t.cost_p[par] + t.cost_s[par];
                 let id = block_id(c.nlev, lev2, c1) + h as u32;
                 out.emit(c, id, g2, sq, mv);
@@ -446,6 +448,7 @@ struct Ctx<'a> {
     q: &'a LegQuery,
     heur: GoalHeuristic,
     nlev: usize,
+    ncells: usize,
     /// The id of the goal state with heading `h` at index `h` (`u32::MAX` where that heading
     /// cannot be a goal): a state is a goal iff its id is there.
     goal_ids: [u32; SLOTS as usize],
