@@ -7,7 +7,6 @@
 //! (`c0` even, so a column's parity is the parity of `r`). A two-cell border is always blocked,
 //! so neighbour indices never leave the arrays.
 
-use super::fastdiv::DivU32;
 use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
 use super::zones::ZoneNe;
 
@@ -85,10 +84,6 @@ pub struct Lattice {
     pub masks: Vec<u16>,
     /// Neighbour index offset per column parity and heading.
     pub delta: [[isize; HEADINGS]; 2],
-    /// Division by the window's column count (cell index → row, column).
-    pub col_div: DivU32,
-    /// Division by the window's level count (state ids, see `search::State::id`).
-    pub lev_div: DivU32,
     /// The zones that were rasterised (for errors and drawing).
     pub zones: Vec<ZoneNe>,
 }
@@ -112,8 +107,6 @@ impl Lattice {
             blocked: vec![false; n],
             masks: vec![0; n],
             delta,
-            col_div: DivU32::new(win.ncols as u32),
-            lev_div: DivU32::new(win.nlev as u32),
             zones,
         };
         lat.rasterise(margin_m);
@@ -123,8 +116,9 @@ impl Lattice {
 
     /// The cell at local index `cell`.
     pub fn hex_of(&self, cell: usize) -> Hex {
-        let (row, col) = self.col_div.div_rem(cell as u32);
-        let (col, row) = (col as i32 + self.win.c0, row as i32 + self.win.w0);
+        let (cell, ncols) = (cell as u32, self.win.ncols as u32);
+        let col = (cell % ncols) as i32 + self.win.c0;
+        let row = (cell / ncols) as i32 + self.win.w0;
         Hex::new(row - (col >> 1), col)
     }
 

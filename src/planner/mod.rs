@@ -10,7 +10,6 @@ mod assemble;
 pub mod cli;
 pub mod config;
 pub mod error;
-pub mod fastdiv;
 pub mod heuristic;
 pub mod hex;
 pub mod json;

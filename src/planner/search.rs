@@ -114,10 +114,9 @@ fn block_id(nlev: usize, lev: usize, anchor: usize) -> u32 {
 /// The state of `id` and the hex of its cell.
 #[inline]
 fn decode(lat: &Lattice, nlev: usize, id: u32) -> (State, Hex) {
-    // 32-bit division (ids are u32) by multiplication, see `fastdiv`.
-    debug_assert_eq!(nlev, lat.win.nlev);
-    let (anchor, lev) = lat.lev_div.div_rem(id >> 4);
-    let (anchor, lev, heading) = (anchor as usize, lev as usize, (id & 15) as usize);
+    // 32-bit division: ids are u32 and so is every cell count that fits MAX_STATES.
+    let (cl, n) = (id >> 4, nlev as u32);
+    let (anchor, lev, heading) = ((cl / n) as usize, (cl % n) as usize, (id & 15) as usize);
     let ha = lat.hex_of(anchor);
     let cell = lat.step_par(anchor, (ha.r & 1) as usize, heading);
     (State { cell, lev, heading }, offset(ha, heading, 1))
