@@ -481,6 +481,7 @@ def upload_mission(
     otherwise with MISSION_ITEM_INT (degE7). nack_int: answer MISSION_REQUEST_INT with
     MISSION_ACK UNSUPPORTED (as MAVSDK does to legacy requests, the other way round) and expect
     the vehicle to fall back to MISSION_REQUEST. Returns (final MISSION_ACK, requests seen)."""
+    drain(conn)  # a stale MISSION_ACK of an earlier transfer must not pass for this one's
     conn.mav.mission_count_send(vehicle.sysid, 0, len(items), mission_type)
     requests = []
     deadline = time.monotonic() + timeout_s
@@ -534,11 +535,23 @@ def download_mission(
     def echoes_type(m):
         return m.mission_type == mission_type
 
-    conn.mav.mission_request_list_send(vehicle.sysid, 0, mission_type)
-    count = wait_for(
-        conn, "MISSION_COUNT", timeout_s, predicate=echoes_type, src_system=vehicle.sysid,
-        what=f"MISSION_COUNT with mission_type {mission_type}",
-    )
+    # Like MAVSDK (0.5 s x 5) and QGroundControl (1.5 s x 5), re-send the request when no
+    # MISSION_COUNT comes back, and first drop what queued up while the test was not reading:
+    # at --speedup 10 the GCS stream fills a socket buffer that nobody drains within a second,
+    # and the kernel then drops new datagrams, the reply among them.
+    count = None
+    for attempt in range(3):
+        drain(conn)
+        conn.mav.mission_request_list_send(vehicle.sysid, 0, mission_type)
+        try:
+            count = wait_for(
+                conn, "MISSION_COUNT", timeout_s / 3, predicate=echoes_type, src_system=vehicle.sysid,
+                what=f"MISSION_COUNT with mission_type {mission_type} (request {attempt + 1} of 3)",
+            )
+            break
+        except AssertionError:
+            if attempt == 2:
+                raise
     items = []
     want = "MISSION_ITEM" if legacy else "MISSION_ITEM_INT"
     for seq in range(count.count):
