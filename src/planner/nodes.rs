@@ -90,6 +90,15 @@ impl NodeStore {
         self.hot(id)
     }
 
+    /// The raw hot words of the 16 slots of the block starting at `block` (one cache line).
+    #[inline]
+    pub fn block_words(&self, block: u32) -> [u32; LINE_SLOTS] {
+        let i = self.hot0 + block as usize;
+        let mut line = [0u32; LINE_SLOTS];
+        line.copy_from_slice(&self.hot[i..i + LINE_SLOTS]);
+        line
+    }
+
     /// A hot word as `(g, closed)`, `None` when untouched in this leg.
     #[inline]
     pub fn unpack(&self, v: u32) -> Option<(u32, bool)> {

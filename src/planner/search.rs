@@ -3,9 +3,10 @@
 //! State ids are dense, with a cell's levels adjacent:
 //! `id = ((anchor · nlev) + level) · 16 + heading`, where the anchor is the cell the state's
 //! final Straight started from (see [`State::id`]); the per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
-//! [`BucketQueue`] ordered by `(f, g, id)`. An expansion first generates all legal successors
-//! (masks, speed limits), then reads their g values in one batch so the cache misses overlap,
-//! then relaxes them.
+//! [`BucketQueue`] ordered by `(f, g, id)`. An expansion loads the g values of all its
+//! successors first (one cache line for the same-level ones, one per Pitch) so the cache misses
+//! overlap, then relaxes the legal ones, computing a successor's interval only when its g
+//! would improve or tie the stored one.
 //!
 //! With [`SpeedAlgorithm::Exact`] a node's interval is its forward reachable set (Algorithm 1),
 //! never changed afterwards, so branches cannot leak into each other; the exact backward pass
@@ -143,21 +144,12 @@ pub struct Searcher {
     stack: Vec<u32>,
 }
 
-/// A generated successor waiting for relaxation.
-#[derive(Debug, Clone, Copy, Default)]
-struct Cand {
+/// A legal successor about to be relaxed.
+#[derive(Debug, Clone, Copy)]
+struct Succ {
     id: u32,
     g: u32,
-    /// The interval as one word ([`Sq::to_word`]): written and read with one 8-byte access,
-    /// so the read right after generation forwards from the store.
-    sq: u64,
     mv: u8,
-}
-
-impl Default for Sq {
-    fn default() -> Self {
-        Sq { lo2: 0.0, hi2: 0.0 }
-    }
 }
 
 impl Searcher {
@@ -221,7 +213,6 @@ impl Searcher {
             expansions: 0,
             speed_rejects: 0,
         };
-        let mut cands = [Cand::default(); 9];
         while let Some((g, id)) = self.queue.pop() {
             if self.nodes.g_closed(id) != Some((g, false)) {
                 continue;
@@ -235,20 +226,7 @@ impl Searcher {
             if ctx.expansions >= q.budget {
                 return Err(SearchFailure::OverBudget { expansions: ctx.expansions });
             }
-            let n = generate(&mut ctx, (s, hex), g, self.nodes.sq(id), &mut cands);
-            // Raw words, iterated by reference: copying an array of `Option`s built from
-            // narrower stores stalls store forwarding.
-            let mut old = [0u32; 9];
-            for (o, c) in old.iter_mut().zip(&cands[..n]) {
-                *o = self.nodes.hot_word(c.id);
-            }
-            // Relax in reverse generation order: in LIFO mode the Straight (generated first) is
-            // then pushed last and popped first, so equal-cost paths keep going straight
-            // instead of zig-zagging between edge and diagonal moves.
-            for (c, &o) in cands[..n].iter().zip(&old).rev() {
-                let o = self.nodes.unpack(o);
-                self.relax(&ctx, c, o, (hex, s.lev));
-            }
+            self.expand(&mut ctx, (s, hex), g, self.nodes.sq(id));
         }
         Err(SearchFailure::Unreachable {
             expansions: ctx.expansions,
@@ -256,39 +234,103 @@ impl Searcher {
         })
     }
 
+    /// Relaxes the legal successors of `s` (cost so far `g`, interval `iv`) in reverse move
+    /// order: Pitch down, Pitch up, Turns by +3..−3, Straight. In LIFO mode the Straight is then
+    /// pushed last and popped first, so equal-cost paths keep going straight instead of
+    /// zig-zagging between edge and diagonal moves. A successor's speed interval is computed
+    /// only once its g would improve (or tie) the stored one.
     #[inline]
-    fn relax(&mut self, c: &Ctx, cand: &Cand, old: Option<(u32, bool)>, from: (Hex, usize)) {
+    fn expand(&mut self, c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq) {
+        let (lat, t) = (c.lat, &c.q.table);
+        let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
+        // Every same-level successor is anchored at this cell, i.e. lies in this block.
+        let block = block_id(c.nlev, s.lev, s.cell);
+        let (h, par) = (s.heading, s.heading & 1);
+        let col_par = (hex.r & 1) as usize;
+        let up = pitch_succ(c, s, (g, mask), col_par, 7);
+        let down = pitch_succ(c, s, (g, mask), col_par, 8);
+        // Every load before any use, so the (up to three) cache misses overlap.
+        let w_up = up.map_or(0, |p| self.nodes.hot_word(p.id));
+        let w_down = down.map_or(0, |p| self.nodes.hot_word(p.id));
+        let line = self.nodes.block_words(block);
+        let from = (hex, s.lev);
+        let pitch_sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
+        if let Some(p) = down {
+            self.try_move(c, p, w_down, from, pitch_sq);
+        }
+        if let Some(p) = up {
+            self.try_move(c, p, w_up, from, pitch_sq);
+        }
+        // Move codes 6..=1 turn by +3..=+1, −1..=−3 steps of 30°.
+        for (mv, k) in [(6u8, 3usize), (5, 2), (4, 1), (3, 11), (2, 10), (1, 9)] {
+            let h2 = if h + k >= HEADINGS { h + k - HEADINGS } else { h + k };
+            let Some(lim) = t.lim_t[if k > 6 { HEADINGS - k - 1 } else { k - 1 }] else {
+                continue;
+            };
+            if mask >> h2 & 1 != 0 {
+                let m = Succ { id: block + h2 as u32, g: g + t.cost_s[h2 & 1], mv };
+                let sq = || iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
+                self.try_move(c, m, line[h2], from, sq);
+            }
+        }
+        if mask >> h & 1 != 0 {
+            let m = Succ { id: block + h as u32, g: g + t.cost_s[par], mv: 0 };
+            self.try_move(c, m, line[h], from, || t.straight(iv, par));
+        }
+    }
+
+    /// Relaxes one successor whose stored hot word was `old` (see [`NodeStore::hot_word`]);
+    /// `sq` computes its interval (`None`: refused by a speed limit).
+    #[inline(always)]
+    fn try_move(
+        &mut self,
+        c: &mut Ctx,
+        m: Succ,
+        old: u32,
+        from: (Hex, usize),
+        sq: impl FnOnce() -> Option<Sq>,
+    ) {
+        let old = self.nodes.unpack(old);
         if let Some((g_old, closed)) = old {
-            if cand.g > g_old {
+            if m.g > g_old {
                 return;
             }
             // Consistent heuristics never improve a closed state; the flag matters only at
             // equal g, or with an inconsistent heuristic.
-            if (cand.g == g_old || c.inconsistent) && closed {
-                return;
-            }
-            if cand.g == g_old {
-                let old = self.nodes.sq(cand.id);
-                let pm = self.nodes.mv(cand.id);
-                let (a, b) = (Sq::from_word(cand.sq), old);
-                let better = a.hi2 > b.hi2
-                    || (a.hi2 == b.hi2 && (a.lo2 < b.lo2 || (a.lo2 == b.lo2 && cand.mv < pm)));
-                if better {
-                    self.nodes.set(cand.id, cand.g, cand.mv, a);
-                    self.faithful(c, cand.id);
-                }
+            if (m.g == g_old || c.inconsistent) && closed {
                 return;
             }
         }
-        self.nodes.set(cand.id, cand.g, cand.mv, Sq::from_word(cand.sq));
+        let Some(mut sq) = sq() else {
+            c.speed_rejects += 1;
+            return;
+        };
+        if c.is_goal(m.id) {
+            match c.target.map_or(Some(sq), |t| sq.meet(t)) {
+                Some(x) => sq = x,
+                None => return,
+            }
+        }
+        if old.is_some_and(|(g_old, _)| g_old == m.g) {
+            let b = self.nodes.sq(m.id);
+            let pm = self.nodes.mv(m.id);
+            let better = sq.hi2 > b.hi2
+                || (sq.hi2 == b.hi2 && (sq.lo2 < b.lo2 || (sq.lo2 == b.lo2 && m.mv < pm)));
+            if better {
+                self.nodes.set(m.id, m.g, m.mv, sq);
+                self.faithful(c, m.id);
+            }
+            return;
+        }
+        self.nodes.set(m.id, m.g, m.mv, sq);
         // The successor's cell and level follow from its heading and move (a CTOL climb
         // covers two cells); only queued successors need them.
-        let dl = MOVES[cand.mv as usize].1;
+        let dl = MOVES[m.mv as usize].1;
         let steps = if dl != 0 && c.q.table.mode == VehicleMode::Ctol { 2 } else { 1 };
-        let hex = offset(from.0, (cand.id & 15) as usize, steps);
-        let f = cand.g + c.heur.eval(hex, from.1 as i32 + dl);
-        self.queue.push(f, cand.g, cand.id);
-        self.faithful(c, cand.id);
+        let hex = offset(from.0, (m.id & 15) as usize, steps);
+        let f = m.g + c.heur.eval(hex, from.1 as i32 + dl);
+        self.queue.push(f, m.g, m.id);
+        self.faithful(c, m.id);
     }
 
     fn faithful(&mut self, c: &Ctx, id: u32) {
@@ -335,110 +377,34 @@ fn labels_cannot_bind(q: &LegQuery) -> bool {
         && q.target.is_none_or(|t| t.lo == 0.0)
 }
 
-/// Successors being collected for one expansion.
-struct Out<'a> {
-    cands: &'a mut [Cand; 9],
-    n: usize,
-}
-
-impl Out<'_> {
-    /// Adds a geometrically legal successor; `sq = None` means its speed limits refused it.
-    #[inline]
-    fn emit(&mut self, c: &mut Ctx, id: u32, g: u32, sq: Option<Sq>, mv: u8) {
-        let Some(mut sq) = sq else {
-            c.speed_rejects += 1;
-            return;
-        };
-        if c.is_goal(id) {
-            match c.target.map_or(Some(sq), |t| sq.meet(t)) {
-                Some(x) => sq = x,
-                None => return,
-            }
-        }
-        self.cands[self.n] = Cand { id, g, sq: sq.to_word(), mv };
-        self.n += 1;
-    }
-}
-
-/// Generates the legal, speed-feasible successors of `s` (cost so far `g`, interval `iv`):
-/// Straight and Turn+Straight on the level, then Pitch+Straight.
-#[inline]
-fn generate(c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq, cands: &mut [Cand; 9]) -> usize {
-    let (lat, t) = (c.lat, &c.q.table);
-    let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
-    // Every same-level successor is anchored at this cell.
-    let block = block_id(c.nlev, s.lev, s.cell);
-    let col_par = (hex.r & 1) as usize;
-    let (h, par) = (s.heading, s.heading & 1);
-    let mut out = Out { cands, n: 0 };
-    if mask >> h & 1 != 0 {
-        out.emit(c, block + h as u32, g + t.cost_s[par], t.straight(iv, par), 0);
-    }
-    // A turn by ±k has one speed limit and one Straight parity, hence one interval. The
-    // `None` of a forbidden turn and of a speed-refused one differ only in the reject count.
-    // Three locals and six unrolled calls (move codes 1..=6 turn by −3..=−1, 1..=3) keep the
-    // intervals in registers.
-    let turn_sq = |i: usize| {
-        let lim = t.lim_t[i]?;
-        Some(iv.meet(lim).and_then(|it| t.straight(it, par ^ ((i + 1) & 1))))
-    };
-    let (t1, t2, t3) = (turn_sq(0), turn_sq(1), turn_sq(2));
-    let mut turn = |mv: u8, sq: Option<Option<Sq>>, dh: usize| {
-        let h2 = if h + dh >= HEADINGS { h + dh - HEADINGS } else { h + dh };
-        if let Some(sq) = sq
-            && mask >> h2 & 1 != 0
-        {
-            out.emit(c, block + h2 as u32, g + t.cost_s[h2 & 1], sq, mv);
-        }
-    };
-    turn(1, t3, HEADINGS - 3);
-    turn(2, t2, HEADINGS - 2);
-    turn(3, t1, HEADINGS - 1);
-    turn(4, t1, 1);
-    turn(5, t2, 2);
-    turn(6, t3, 3);
-    generate_pitch(c, s, (g, iv, mask), col_par, &mut out);
-    out.n
-}
-
 #[inline]
 fn offset(hex: Hex, h: usize, k: i32) -> Hex {
     let (dq, dr) = STEP[h];
     Hex::new(hex.q + k * dq, hex.r + k * dr)
 }
 
-/// Pitch+Straight successors: VTOL climbs in place, CTOL climbs over one cell.
-#[inline]
-fn generate_pitch(
-    c: &mut Ctx,
-    s: State,
-    (g, iv, mask): (u32, Sq, u32),
-    col_par: usize,
-    out: &mut Out,
-) {
+/// The legal Pitch+Straight successor of `s` by move `mv` (7 up, 8 down): VTOL climbs in
+/// place, CTOL climbs over one cell.
+#[inline(always)]
+fn pitch_succ(c: &Ctx, s: State, (g, mask): (u32, u32), col_par: usize, mv: u8) -> Option<Succ> {
     let (lat, t) = (c.lat, &c.q.table);
     let (h, par) = (s.heading, s.heading & 1);
-    let sq = iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
-    for mv in 7..9u8 {
-        let lev2 = s.lev as i32 + MOVES[mv as usize].1;
-        if lev2 < 0 || lev2 >= c.nlev as i32 {
-            continue;
-        }
-        let lev2 = lev2 as usize;
-        let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
-        if t.mode == VehicleMode::Vtol {
-            if mask2 >> h & 1 != 0 {
-                let id = block_id(c.nlev, lev2, s.cell) + h as u32;
-                out.emit(c, id, g + t.cost_p[0] + t.cost_s[par], sq, mv);
-            }
-        } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
-            let c1 = lat.step_par(s.cell, col_par, h);
-            if u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0 {
-                let g2 = g + t.cost_p[par] + t.cost_s[par];
-                let id = block_id(c.nlev, lev2, c1) + h as u32;
-                out.emit(c, id, g2, sq, mv);
-            }
-        }
+    let lev2 = s.lev as i32 + MOVES[mv as usize].1;
+    if lev2 < 0 || lev2 >= c.nlev as i32 {
+        return None;
+    }
+    let lev2 = lev2 as usize;
+    let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
+    if t.mode == VehicleMode::Vtol {
+        let id = block_id(c.nlev, lev2, s.cell) + h as u32;
+        (mask2 >> h & 1 != 0).then_some(Succ { id, g: g + t.cost_p[0] + t.cost_s[par], mv })
+    } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
+        let c1 = lat.step_par(s.cell, col_par, h);
+        let ok = u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0;
+        let id = block_id(c.nlev, lev2, c1) + h as u32;
+        ok.then_some(Succ { id, g: g + t.cost_p[par] + t.cost_s[par], mv })
+    } else {
+        None
     }
 }
 
