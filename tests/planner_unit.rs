@@ -109,7 +109,7 @@ fn diagonals_do_not_cut_corners() {
     let win = Window::around(&[(0.0, 0.0), (200.0, 200.0)], 0.0, 20.0, 2, 2);
     let lat = Lattice::new(win, 20.0, 15.0, 0.0, Vec::new());
     let o = lat.cell_of(Hex::new(5, 4)).expect("cell");
-    assert_eq!(lat.masks[o], 0xFFF, "all 12 moves legal in open space");
+    assert_eq!(lat.mask(o, 0), 0xFFF, "all 12 moves legal in open space");
     // A tiny zone on the edge neighbour at heading 0 (north): the diagonals at 30° and 330°
     // lose a flank, the edge move itself is blocked, everything else stays legal.
     let dot = ZoneNe {
@@ -121,7 +121,7 @@ fn diagonals_do_not_cut_corners() {
     let lat2 = Lattice::new(win, 20.0, 15.0, 0.0, vec![dot]);
     let o2 = lat2.cell_of(Hex::new(5, 4)).expect("cell");
     assert!(lat2.is_blocked(lat2.step(o2, 0), 0));
-    let m = lat2.masks[o2];
+    let m = lat2.mask(o2, 0);
     assert_eq!(m & 1, 0, "edge move into the blocked cell");
     assert_eq!(m >> 1 & 1, 0, "30° diagonal would graze the blocked cell");
     assert_eq!(m >> 11 & 1, 0, "330° diagonal would graze the blocked cell");

@@ -80,7 +80,9 @@ pub struct Lattice {
     pub level_m: f64,
     /// Blocked flag per `level · ncells + cell` (level-major).
     pub blocked: Vec<bool>,
-    /// Legal-Straight bits (bit h = heading h) per `level · ncells + cell`.
+    /// Legal-Straight bits (bit h = heading h) per `cell · nlev + level` (cell-major, so the
+    /// masks of a cell and the levels above and below it share a cache line); see
+    /// [`Lattice::mask`].
     pub masks: Vec<u16>,
     /// Neighbour index offset per column parity and heading.
     pub delta: [[isize; HEADINGS]; 2],
@@ -144,6 +146,12 @@ impl Lattice {
     #[inline]
     pub fn step_par(&self, cell: usize, parity: usize, h: usize) -> usize {
         (cell as isize + self.delta[parity & 1][h]) as usize
+    }
+
+    /// The legal-Straight bits of `(cell, lev)` (bit h: a Straight along heading h is legal).
+    #[inline]
+    pub fn mask(&self, cell: usize, lev: usize) -> u16 {
+        self.masks[cell * self.win.nlev + lev]
     }
 
     /// Altitude above home of level index `lev` (0-based in the window), m.
@@ -244,8 +252,9 @@ impl Lattice {
         }
     }
 
+    /// Builds the masks level by level (`level · ncells + cell`), then stores them cell-major.
     fn build_masks(&mut self) {
-        let ncells = self.win.ncells();
+        let (ncells, nlev) = (self.win.ncells(), self.win.nlev);
         for l in 0..self.win.nlev {
             let layer = l * ncells..(l + 1) * ncells;
             if l > 0
@@ -256,6 +265,11 @@ impl Lattice {
             }
             self.build_layer_masks(layer.start);
         }
+        let by_level = std::mem::take(&mut self.masks);
+        self.masks = (0..ncells)
+            .flat_map(|cell| (0..nlev).map(move |l| l * ncells + cell))
+            .map(|i| by_level[i])
+            .collect();
     }
 
     /// Masks of one level whose cells start at `base`: a move along `h` is legal when the

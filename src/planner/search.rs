@@ -195,7 +195,6 @@ impl Searcher {
         let costs = (t.cost_s[0], t.cost_s[1], t.cost_vert);
         let goal_hex = lat.hex_of(q.goal.0);
         let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
-        let ncells = lat.win.ncells();
         let start_id = q.start.id(lat);
         self.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
         let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
@@ -206,7 +205,6 @@ impl Searcher {
             q,
             heur,
             nlev: lat.win.nlev,
-            ncells,
             goal_ids: goal_ids(lat, q),
             target: q.target.map(Sq::from_iv),
             inconsistent: q.heuristic == Heuristic::Vancouver,
@@ -242,7 +240,7 @@ impl Searcher {
     #[inline]
     fn expand(&mut self, c: &mut Ctx, (s, hex): (State, Hex), g: u32, iv: Sq) {
         let (lat, t) = (c.lat, &c.q.table);
-        let mask = u32::from(lat.masks[s.lev * c.ncells + s.cell]);
+        let mask = u32::from(lat.mask(s.cell, s.lev));
         // Every same-level successor is anchored at this cell, i.e. lies in this block.
         let block = block_id(c.nlev, s.lev, s.cell);
         let (h, par) = (s.heading, s.heading & 1);
@@ -394,13 +392,13 @@ fn pitch_succ(c: &Ctx, s: State, (g, mask): (u32, u32), col_par: usize, mv: u8) 
         return None;
     }
     let lev2 = lev2 as usize;
-    let mask2 = u32::from(lat.masks[lev2 * c.ncells + s.cell]);
+    let mask2 = u32::from(lat.mask(s.cell, lev2));
     if t.mode == VehicleMode::Vtol {
         let id = block_id(c.nlev, lev2, s.cell) + h as u32;
         (mask2 >> h & 1 != 0).then_some(Succ { id, g: g + t.cost_p[0] + t.cost_s[par], mv })
     } else if mask >> h & 1 != 0 && mask2 >> h & 1 != 0 {
         let c1 = lat.step_par(s.cell, col_par, h);
-        let ok = u32::from(lat.masks[lev2 * c.ncells + c1]) >> h & 1 != 0;
+        let ok = u32::from(lat.mask(c1, lev2)) >> h & 1 != 0;
         let id = block_id(c.nlev, lev2, c1) + h as u32;
         ok.then_some(Succ { id, g: g + t.cost_p[par] + t.cost_s[par], mv })
     } else {
@@ -413,7 +411,6 @@ struct Ctx<'a> {
     q: &'a LegQuery,
     heur: GoalHeuristic,
     nlev: usize,
-    ncells: usize,
     /// The id of the goal state with heading `h` at index `h` (`u32::MAX` where that heading
     /// cannot be a goal): a state is a goal iff its id is there.
     goal_ids: [u32; SLOTS as usize],
