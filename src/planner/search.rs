@@ -206,6 +206,7 @@ impl Searcher {
             heur,
             nlev: lat.win.nlev,
             goal_ids: goal_ids(lat, q),
+            turns: Turns::new(&q.table),
             target: q.target.map(Sq::from_iv),
             inconsistent: q.heuristic == Heuristic::Vancouver,
             expansions: 0,
@@ -259,17 +260,18 @@ impl Searcher {
         if let Some(p) = up {
             self.try_move(c, p, w_up, from, pitch_sq);
         }
-        // Move codes 6..=1 turn by +3..=+1, −1..=−3 steps of 30°.
-        for (mv, k) in [(6u8, 3usize), (5, 2), (4, 1), (3, 11), (2, 10), (1, 9)] {
-            let h2 = if h + k >= HEADINGS { h + k - HEADINGS } else { h + k };
-            let Some(lim) = t.lim_t[if k > 6 { HEADINGS - k - 1 } else { k - 1 }] else {
-                continue;
-            };
-            if mask >> h2 & 1 != 0 {
-                let m = Succ { id: block + h2 as u32, g: g + t.cost_s[h2 & 1], mv };
-                let sq = || iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
-                self.try_move(c, m, line[h2], from, sq);
-            }
+        // Bit j of `rel`: the Straight along heading h + j − 3 is legal. The turns by
+        // +3..=+1, −1..=−3 steps of 30° (bits 6..=4, 2..=0) are taken from the top down.
+        let rel = ((mask | mask << HEADINGS) >> ((h + HEADINGS - 3) % HEADINGS)) & 0x7F;
+        let mut turns = rel & c.turns.allowed;
+        while turns != 0 {
+            let j = 31 - turns.leading_zeros() as usize;
+            turns &= !(1 << j);
+            let h2 = (h + j + HEADINGS - 3) % HEADINGS;
+            let m = Succ { id: block + h2 as u32, g: g + t.cost_s[h2 & 1], mv: TURN_MOVE[j] };
+            let lim = c.turns.lim[j];
+            let sq = || iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
+            self.try_move(c, m, line[h2], from, sq);
         }
         if mask >> h & 1 != 0 {
             let m = Succ { id: block + h as u32, g: g + t.cost_s[par], mv: 0 };
@@ -414,10 +416,38 @@ struct Ctx<'a> {
     /// The id of the goal state with heading `h` at index `h` (`u32::MAX` where that heading
     /// cannot be a goal): a state is a goal iff its id is there.
     goal_ids: [u32; SLOTS as usize],
+    turns: Turns,
     target: Option<Sq>,
     inconsistent: bool,
     expansions: u32,
     speed_rejects: u32,
+}
+
+/// Move code of the turn by `j − 3` steps of 30° (index 3, no turn, is the Straight).
+const TURN_MOVE: [u8; 7] = [1, 2, 3, 0, 4, 5, 6];
+
+/// The turns a leg allows, indexed by `j` = turn steps + 3.
+#[derive(Debug, Clone, Copy)]
+struct Turns {
+    /// Bit j set: the turn by `j − 3` steps is allowed (bit 3 is clear).
+    allowed: u32,
+    /// Its speed limits (squared).
+    lim: [Sq; 7],
+}
+
+impl Turns {
+    fn new(t: &MoveTable) -> Self {
+        let mut turns = Turns { allowed: 0, lim: [Sq { lo2: 0.0, hi2: 0.0 }; 7] };
+        for (j, &mv) in TURN_MOVE.iter().enumerate() {
+            let k = MOVES[mv as usize].0;
+            if let Some(lim) = (k != 0).then(|| t.lim_t[(k.unsigned_abs() - 1) as usize]).flatten()
+            {
+                turns.allowed |= 1 << j;
+                turns.lim[j] = lim;
+            }
+        }
+        turns
+    }
 }
 
 impl Ctx<'_> {
