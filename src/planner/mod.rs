@@ -10,6 +10,7 @@ mod assemble;
 pub mod cli;
 pub mod config;
 pub mod error;
+mod expand;
 pub mod heuristic;
 pub mod hex;
 pub mod json;

@@ -10,8 +10,8 @@
 //! positive edge costs, expands every optimal parent of a state before the state itself, so the
 //! speed label a state keeps does not depend on the heuristic (A* and Dijkstra agree).
 //! An inconsistent heuristic (the paper's Vancouver distance) breaks the monotonicity a bucket
-//! ring needs, so [`BucketQueue::new_heap`] gives a plain binary heap ordered by `(f, larger g,
-//! id)` for it instead. Should a bucket-mode push fall below the current bucket anyway, it joins
+//! ring needs, so [`HeapQueue`] is a plain binary heap ordered by `(f, larger g, id)` for it
+//! instead. The search is generic over [`OpenList`], so neither pays for the other's checks. Should a bucket-mode push fall below the current bucket anyway, it joins
 //! the current bucket.
 
 use std::cmp::Reverse;
@@ -19,6 +19,37 @@ use std::collections::BinaryHeap;
 
 /// No entry.
 const NIL: u32 = u32::MAX;
+
+/// An A* open list of `(f, g, state id)` entries.
+pub trait OpenList {
+    /// Empties the list; `f0` is the start's f, `deep` asks for last-in first-out ties.
+    fn reset(&mut self, f0: u32, deep: bool);
+    /// Queues state `id` with cost so far `g` and priority `f`.
+    fn push(&mut self, f: u32, g: u32, id: u32);
+    /// Removes the first entry; returns `(g, id)`.
+    fn pop(&mut self) -> Option<(u32, u32)>;
+}
+
+/// A binary heap ordered by `(f, larger g first, id)` (for inconsistent heuristics, and the
+/// baseline the benchmark compares the bucket queue against).
+#[derive(Debug, Clone, Default)]
+pub struct HeapQueue {
+    heap: BinaryHeap<Reverse<(u32, u32, u32)>>,
+}
+
+impl OpenList for HeapQueue {
+    fn reset(&mut self, _f0: u32, _deep: bool) {
+        self.heap.clear();
+    }
+    #[inline]
+    fn push(&mut self, f: u32, g: u32, id: u32) {
+        self.heap.push(Reverse((f, u32::MAX - g, id)));
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(u32, u32)> {
+        self.heap.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id))
+    }
+}
 
 /// Bucket queue keyed by `(f, g, id)`.
 ///
@@ -41,7 +72,6 @@ pub struct BucketQueue {
     cur_list: u32,
     /// Number of non-empty ring buckets.
     in_ring: usize,
-    heap: Option<BinaryHeap<Reverse<(u32, u32, u32)>>>,
     deep: bool,
 }
 
@@ -59,16 +89,8 @@ impl BucketQueue {
             cur: BinaryHeap::new(),
             cur_list: NIL,
             in_ring: 0,
-            heap: None,
             deep: false,
         }
-    }
-
-    /// A binary heap ordered by `(f, larger g first, id)` (for inconsistent heuristics).
-    pub fn new_heap() -> Self {
-        let mut q = BucketQueue::new(64);
-        q.heap = Some(BinaryHeap::new());
-        q
     }
 
     #[inline]
@@ -113,27 +135,17 @@ impl BucketQueue {
         self.free = NIL;
         self.cur.clear();
         self.cur_list = NIL;
-        if let Some(h) = &mut self.heap {
-            h.clear();
-        }
         self.cur_f = f0;
     }
 
     /// Whether nothing is queued.
     pub fn is_empty(&self) -> bool {
-        self.cur.is_empty()
-            && self.cur_list == NIL
-            && self.in_ring == 0
-            && self.heap.as_ref().is_none_or(|h| h.is_empty())
+        self.cur.is_empty() && self.cur_list == NIL && self.in_ring == 0
     }
 
     /// Queues state `id` with cost so far `g` and priority `f`.
-    #[inline]
+    #[inline(always)]
     pub fn push(&mut self, f: u32, g: u32, id: u32) {
-        if let Some(h) = &mut self.heap {
-            h.push(Reverse((f, u32::MAX - g, id)));
-            return;
-        }
         let k = self.pack(g, id);
         if f <= self.cur_f {
             if self.deep {
@@ -156,9 +168,6 @@ impl BucketQueue {
     /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id)`.
     #[inline]
     pub fn pop(&mut self) -> Option<(u32, u32)> {
-        if let Some(h) = &mut self.heap {
-            return h.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id));
-        }
         loop {
             let top = if self.deep { self.pop_list() } else { self.cur.pop().map(|Reverse(k)| k) };
             if let Some(k) = top {
@@ -213,6 +222,20 @@ impl BucketQueue {
     }
 }
 
+impl OpenList for BucketQueue {
+    fn reset(&mut self, f0: u32, deep: bool) {
+        BucketQueue::reset(self, f0, deep);
+    }
+    #[inline(always)]
+    fn push(&mut self, f: u32, g: u32, id: u32) {
+        BucketQueue::push(self, f, g, id);
+    }
+    #[inline]
+    fn pop(&mut self) -> Option<(u32, u32)> {
+        BucketQueue::pop(self)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -247,7 +270,7 @@ mod tests {
 
     #[test]
     fn heap_mode_prefers_deeper_entries_on_ties() {
-        let mut q = BucketQueue::new_heap();
+        let mut q = HeapQueue::default();
         q.reset(0, false);
         q.push(20, 5, 1);
         q.push(20, 9, 2);
