@@ -114,7 +114,7 @@ impl<Q: OpenList> Run<'_, Q> {
             let better = sq.hi2 > b.hi2
                 || (sq.hi2 == b.hi2 && (sq.lo2 < b.lo2 || (sq.lo2 == b.lo2 && m.mv < pm)));
             if better {
-                self.nodes.set(m.id, m.g, m.mv, sq);
+                self.nodes.relabel(m.id, m.g, m.mv, sq);
                 self.faithful(c, m.id);
             }
             return;
@@ -126,7 +126,7 @@ impl<Q: OpenList> Run<'_, Q> {
         let steps = if dl != 0 && c.q.table.mode == VehicleMode::Ctol { 2 } else { 1 };
         let hex = offset(from.0, (m.id & 15) as usize, steps);
         let f = m.g + c.heur.eval(hex, from.1 as i32 + dl);
-        self.queue.push(f, m.g, m.id);
+        self.queue.push(f, m.g, m.id, sq.hi2.to_bits());
         self.faithful(c, m.id);
     }
 

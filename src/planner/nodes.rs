@@ -1,8 +1,10 @@
 //! Per-state search memory, reused across legs without clearing, in two flat arrays indexed by
 //! the dense state id (`block · 16 + heading`, see `search::State::id`):
 //!
-//! * the **hot** array, one `u32` per state: bit 31 is the closed flag, bits 0–30 hold
-//!   `base + g` for states touched in the current leg. `base` grows by more than the largest g
+//! * the **hot** array, one `u32` per state: bit 31 is the closed flag, bit 30 the
+//!   relabelled flag (the label changed at equal g after the state was queued, so a label
+//!   carried in its queue entry is stale), bits 0–29 hold `base + g` for states touched in the
+//!   current leg. `base` grows by more than the largest g
 //!   of each leg, so any older value is below it and reads as "untouched": this generation
 //!   counter replaces clearing. A block of 16 slots (12 headings, 4 unused) is one aligned
 //!   64-byte cache line, so the g values of all same-level successors of a state, which share
@@ -16,11 +18,12 @@
 use super::moves::Sq;
 
 const CLOSED: u32 = 1 << 31;
-/// `base + g` stays below this (bit 31 is the closed flag).
-const BASE_LIMIT: u32 = 1 << 31;
+const RELABELLED: u32 = 1 << 30;
+/// `base + g` stays below this (bits 30 and 31 are flags).
+const BASE_LIMIT: u32 = 1 << 30;
 /// A leg starting with `base` above this clears the array first, so every leg has at least
-/// 2^30 cost units of g range.
-const BASE_RESET: u32 = 1 << 30;
+/// 2^29 cost units of g range (53 687 cell spacings).
+const BASE_RESET: u32 = 1 << 29;
 /// Slots per block in the id space (12 headings rounded up to a power of two).
 pub const SLOTS: u32 = 16;
 /// Hot slots per 64-byte cache line.
@@ -102,11 +105,26 @@ impl NodeStore {
     /// A hot word as `(g, closed)`, `None` when untouched in this leg.
     #[inline]
     pub fn unpack(&self, v: u32) -> Option<(u32, bool)> {
-        let gb = v & !CLOSED;
+        let gb = v & !(CLOSED | RELABELLED);
         (gb >= self.base).then(|| (gb - self.base, v & CLOSED != 0))
     }
 
-    /// Sets g, parent move and interval of `id` (and clears its closed flag).
+    /// Whether hot word `v` says the label changed after the state was queued.
+    #[inline]
+    pub fn relabelled(v: u32) -> bool {
+        v & RELABELLED != 0
+    }
+
+    /// Sets the label of `id` at unchanged g, after it was queued: parent move and interval,
+    /// and the relabelled flag.
+    #[inline]
+    pub fn relabel(&mut self, id: u32, g: u32, mv: u8, sq: Sq) {
+        self.set(id, g, mv, sq);
+        let i = self.hot0 + id as usize;
+        self.hot[i] |= RELABELLED;
+    }
+
+    /// Sets g, parent move and interval of `id` (and clears its flags).
     #[inline]
     pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq) {
         let hot = self.base + g.min(BASE_LIMIT - 1 - self.base);
@@ -168,5 +186,20 @@ mod tests {
         assert_eq!(s.g(3), None);
         s.set(3, 7, 1, sq);
         assert_eq!((s.g(3), s.is_closed(3)), (Some(7), false));
+    }
+
+    #[test]
+    fn relabel_keeps_g_and_flags_the_state_until_the_next_set() {
+        let mut s = NodeStore::new(32);
+        s.begin_leg();
+        s.set(5, 40, 0, Sq { lo2: 0.0, hi2: 4.0 });
+        assert!(!NodeStore::relabelled(s.hot_word(5)));
+        let better = Sq { lo2: 0.0, hi2: 9.0 };
+        s.relabel(5, 40, 3, better);
+        assert!(NodeStore::relabelled(s.hot_word(5)));
+        assert_eq!((s.g_closed(5), s.mv(5), s.sq(5)), (Some((40, false)), 3, better));
+        s.set(5, 30, 1, better);
+        assert!(!NodeStore::relabelled(s.hot_word(5)));
+        assert_eq!(s.g(5), Some(30));
     }
 }

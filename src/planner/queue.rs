@@ -19,15 +19,27 @@ use std::collections::BinaryHeap;
 
 /// No entry.
 const NIL: u32 = u32::MAX;
+/// The label word of an entry whose list does not carry labels.
+pub const NO_LABEL: u32 = u32::MAX;
+
+/// One bucket-list entry: `g << 32 | id`, the caller's label word, the next entry.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    key: u64,
+    label: u32,
+    next: u32,
+}
 
 /// An A* open list of `(f, g, state id)` entries.
 pub trait OpenList {
     /// Empties the list; `f0` is the start's f, `deep` asks for last-in first-out ties.
     fn reset(&mut self, f0: u32, deep: bool);
-    /// Queues state `id` with cost so far `g` and priority `f`.
-    fn push(&mut self, f: u32, g: u32, id: u32);
-    /// Removes the first entry; returns `(g, id)`.
-    fn pop(&mut self) -> Option<(u32, u32)>;
+    /// Queues state `id` with cost so far `g` and priority `f`, and a label word the list may
+    /// carry back.
+    fn push(&mut self, f: u32, g: u32, id: u32, label: u32);
+    /// Removes the first entry; returns `(g, id, label)`, the label [`NO_LABEL`] when the list
+    /// did not carry it.
+    fn pop(&mut self) -> Option<(u32, u32, u32)>;
 }
 
 /// A binary heap ordered by `(f, larger g first, id)` (for inconsistent heuristics, and the
@@ -42,12 +54,12 @@ impl OpenList for HeapQueue {
         self.heap.clear();
     }
     #[inline]
-    fn push(&mut self, f: u32, g: u32, id: u32) {
+    fn push(&mut self, f: u32, g: u32, id: u32, _label: u32) {
         self.heap.push(Reverse((f, u32::MAX - g, id)));
     }
     #[inline]
-    fn pop(&mut self) -> Option<(u32, u32)> {
-        self.heap.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id))
+    fn pop(&mut self) -> Option<(u32, u32, u32)> {
+        self.heap.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id, NO_LABEL))
     }
 }
 
@@ -60,8 +72,8 @@ impl OpenList for HeapQueue {
 #[derive(Debug, Clone)]
 pub struct BucketQueue {
     heads: Vec<u32>,
-    /// Entry pool: `(g << 32 | id, next entry of the same list)`.
-    pool: Vec<(u64, u32)>,
+    /// Entry pool.
+    pool: Vec<Entry>,
     /// First free pool slot (free slots are linked through their `next`).
     free: u32,
     bits: Vec<u64>,
@@ -98,18 +110,18 @@ impl BucketQueue {
         (u64::from(g) << 32) | u64::from(id)
     }
 
-    /// A pool slot holding `key` and linked to `next`.
+    /// A pool slot holding `entry`.
     #[inline]
-    fn alloc(&mut self, key: u64, next: u32) -> u32 {
+    fn alloc(&mut self, entry: Entry) -> u32 {
         match self.pool.get_mut(self.free as usize) {
             Some(slot) => {
                 let e = self.free;
-                self.free = slot.1;
-                *slot = (key, next);
+                self.free = slot.next;
+                *slot = entry;
                 e
             }
             None => {
-                self.pool.push((key, next));
+                self.pool.push(entry);
                 (self.pool.len() - 1) as u32
             }
         }
@@ -143,13 +155,14 @@ impl BucketQueue {
         self.cur.is_empty() && self.cur_list == NIL && self.in_ring == 0
     }
 
-    /// Queues state `id` with cost so far `g` and priority `f`.
+    /// Queues state `id` with cost so far `g` and priority `f`. In deep mode the entry
+    /// carries `label` back out of [`BucketQueue::pop`].
     #[inline(always)]
-    pub fn push(&mut self, f: u32, g: u32, id: u32) {
+    pub fn push(&mut self, f: u32, g: u32, id: u32, label: u32) {
         let k = self.pack(g, id);
         if f <= self.cur_f {
             if self.deep {
-                self.cur_list = self.alloc(k, self.cur_list);
+                self.cur_list = self.alloc(Entry { key: k, label, next: self.cur_list });
             } else {
                 self.cur.push(Reverse(k));
             }
@@ -162,16 +175,21 @@ impl BucketQueue {
             self.bits[b >> 6] |= 1u64 << (b & 63);
             self.in_ring += 1;
         }
-        self.heads[b] = self.alloc(k, head);
+        self.heads[b] = self.alloc(Entry { key: k, label, next: head });
     }
 
-    /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id)`.
+    /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id, label)`, the label
+    /// [`NO_LABEL`] outside deep mode.
     #[inline]
-    pub fn pop(&mut self) -> Option<(u32, u32)> {
+    pub fn pop(&mut self) -> Option<(u32, u32, u32)> {
         loop {
-            let top = if self.deep { self.pop_list() } else { self.cur.pop().map(|Reverse(k)| k) };
-            if let Some(k) = top {
-                return Some(((k >> 32) as u32, k as u32));
+            let top = if self.deep {
+                self.pop_list()
+            } else {
+                self.cur.pop().map(|Reverse(k)| (k, NO_LABEL))
+            };
+            if let Some((k, label)) = top {
+                return Some(((k >> 32) as u32, k as u32, label));
             }
             if self.in_ring == 0 {
                 return None;
@@ -180,16 +198,16 @@ impl BucketQueue {
         }
     }
 
-    /// Deep mode: the newest entry of the current bucket, its slot freed.
+    /// Deep mode: the key and label of the newest entry of the current bucket, its slot freed.
     #[inline]
-    fn pop_list(&mut self) -> Option<u64> {
+    fn pop_list(&mut self) -> Option<(u64, u32)> {
         let e = self.cur_list;
         let slot = self.pool.get_mut(e as usize)?;
-        let (k, next) = *slot;
-        slot.1 = self.free;
+        let Entry { key, label, next } = *slot;
+        slot.next = self.free;
         self.free = e;
         self.cur_list = next;
-        Some(k)
+        Some((key, label))
     }
 
     /// Moves to the next non-empty bucket and makes it the current one.
@@ -215,7 +233,7 @@ impl BucketQueue {
             self.cur_list = head;
         } else {
             self.cur_list = head;
-            while let Some(k) = self.pop_list() {
+            while let Some((k, _)) = self.pop_list() {
                 self.cur.push(Reverse(k));
             }
         }
@@ -227,11 +245,11 @@ impl OpenList for BucketQueue {
         BucketQueue::reset(self, f0, deep);
     }
     #[inline(always)]
-    fn push(&mut self, f: u32, g: u32, id: u32) {
-        BucketQueue::push(self, f, g, id);
+    fn push(&mut self, f: u32, g: u32, id: u32, label: u32) {
+        BucketQueue::push(self, f, g, id, label);
     }
     #[inline]
-    fn pop(&mut self) -> Option<(u32, u32)> {
+    fn pop(&mut self) -> Option<(u32, u32, u32)> {
         BucketQueue::pop(self)
     }
 }
@@ -244,14 +262,17 @@ mod tests {
     fn pops_in_f_then_g_then_id_order() {
         let mut q = BucketQueue::new(1000);
         q.reset(10, false);
-        q.push(15, 5, 1);
-        q.push(12, 9, 2);
-        q.push(12, 3, 7);
-        q.push(12, 3, 4);
-        q.push(700, 1, 9);
-        q.push(8, 8, 3); // below the current f: joins the current bucket
-        let order: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|(_, id)| id).collect();
+        q.push(15, 5, 1, 1);
+        q.push(12, 9, 2, 2);
+        q.push(12, 3, 7, 7);
+        q.push(12, 3, 4, 4);
+        q.push(700, 1, 9, 9);
+        q.push(8, 8, 3, 3); // below the current f: joins the current bucket
+        let popped: Vec<(u32, u32)> =
+            std::iter::from_fn(|| q.pop()).map(|(_, i, l)| (i, l)).collect();
+        let order: Vec<u32> = popped.iter().map(|&(id, _)| id).collect();
         assert_eq!(order, vec![3, 4, 7, 2, 1, 9]);
+        assert!(popped.iter().all(|&(_, l)| l == NO_LABEL), "labels are carried in deep mode only");
         assert!(q.is_empty());
     }
 
@@ -259,23 +280,23 @@ mod tests {
     fn deep_mode_is_last_in_first_out_on_ties() {
         let mut q = BucketQueue::new(1000);
         q.reset(10, true);
-        q.push(12, 3, 7);
-        q.push(12, 9, 2);
-        q.push(11, 1, 5);
-        assert_eq!(q.pop(), Some((1, 5)));
-        q.push(12, 4, 8); // bucket 12 now holds 7, 2, 8 in insertion order
-        let order: Vec<(u32, u32)> = std::iter::from_fn(|| q.pop()).collect();
-        assert_eq!(order, vec![(4, 8), (9, 2), (3, 7)]);
+        q.push(12, 3, 7, 70);
+        q.push(12, 9, 2, 20);
+        q.push(11, 1, 5, 50);
+        assert_eq!(q.pop(), Some((1, 5, 50)));
+        q.push(12, 4, 8, 80); // bucket 12 now holds 7, 2, 8 in insertion order
+        let order: Vec<(u32, u32, u32)> = std::iter::from_fn(|| q.pop()).collect();
+        assert_eq!(order, vec![(4, 8, 80), (9, 2, 20), (3, 7, 70)]);
     }
 
     #[test]
     fn heap_mode_prefers_deeper_entries_on_ties() {
         let mut q = HeapQueue::default();
         q.reset(0, false);
-        q.push(20, 5, 1);
-        q.push(20, 9, 2);
-        q.push(10, 1, 3);
-        let order: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|(_, id)| id).collect();
+        q.push(20, 5, 1, 1);
+        q.push(20, 9, 2, 2);
+        q.push(10, 1, 3, 3);
+        let order: Vec<u32> = std::iter::from_fn(|| q.pop()).map(|(_, id, _)| id).collect();
         assert_eq!(order, vec![3, 2, 1]);
     }
 
@@ -285,8 +306,8 @@ mod tests {
         q.reset(0, false);
         let mut f = 0u32;
         for i in 0..1000u32 {
-            q.push(f + 90, i, i);
-            let (_, id) = q.pop().expect("one entry");
+            q.push(f + 90, i, i, i);
+            let (_, id, _) = q.pop().expect("one entry");
             assert_eq!(id, i);
             f += 90;
         }

@@ -23,7 +23,7 @@ use super::hex::{HEADINGS, Hex, STEP, turned};
 use super::lattice::Lattice;
 use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
 use super::nodes::{NodeStore, SLOTS};
-use super::queue::{BucketQueue, HeapQueue, OpenList};
+use super::queue::{BucketQueue, HeapQueue, NO_LABEL, OpenList};
 use super::speed::Interval;
 
 /// A state: local cell index, window level index, heading index.
@@ -195,10 +195,16 @@ fn search_with<Q: OpenList>(
     let goal_hex = lat.hex_of(q.goal.0);
     let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
     let start_id = q.start.id(lat);
-    run.nodes.set(start_id, 0, START_MOVE, Sq::from_iv(q.start_iv));
+    let start_sq = Sq::from_iv(q.start_iv);
+    run.nodes.set(start_id, 0, START_MOVE, start_sq);
     let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
-    run.queue.reset(f0, labels_cannot_bind(q));
-    run.queue.push(f0, 0, start_id);
+    let deep = labels_cannot_bind(q);
+    run.queue.reset(f0, deep);
+    run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
+    // With zero minimum speeds every label's minimum is 0, so the maximum carried in a queue
+    // entry is the whole label, unless Algorithm 2 (faithful) or an equal-g relabel changed
+    // the stored one since.
+    let entry_labels = deep && q.speed_alg == SpeedAlgorithm::Exact;
     let mut ctx = Ctx {
         lat,
         q,
@@ -211,8 +217,9 @@ fn search_with<Q: OpenList>(
         expansions: 0,
         speed_rejects: 0,
     };
-    while let Some((g, id)) = run.queue.pop() {
-        if run.nodes.g_closed(id) != Some((g, false)) {
+    while let Some((g, id, label)) = run.queue.pop() {
+        let word = run.nodes.hot_word(id);
+        if run.nodes.unpack(word) != Some((g, false)) {
             continue;
         }
         run.nodes.close(id);
@@ -224,7 +231,11 @@ fn search_with<Q: OpenList>(
         if ctx.expansions >= q.budget {
             return Err(SearchFailure::OverBudget { expansions: ctx.expansions });
         }
-        let iv = run.nodes.sq(id);
+        let iv = if entry_labels && label != NO_LABEL && !NodeStore::relabelled(word) {
+            Sq { lo2: 0.0, hi2: f32::from_bits(label) }
+        } else {
+            run.nodes.sq(id)
+        };
         run.expand(&mut ctx, (s, hex), g, iv);
     }
     Err(SearchFailure::Unreachable { expansions: ctx.expansions, speed_rejects: ctx.speed_rejects })
