@@ -7,6 +7,7 @@
 //! (`c0` even, so a column's parity is the parity of `r`). A two-cell border is always blocked,
 //! so neighbour indices never leave the arrays.
 
+use super::fastdiv::Divisor;
 use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
 use super::zones::ZoneNe;
 
@@ -88,6 +89,10 @@ pub struct Lattice {
     pub delta: [[isize; HEADINGS]; 2],
     /// The zones that were rasterised (for errors and drawing).
     pub zones: Vec<ZoneNe>,
+    /// Division by the number of columns (cell index → row, column).
+    pub cols: Divisor,
+    /// Division by the number of levels (block index → anchor cell, level).
+    pub levs: Divisor,
 }
 
 impl Lattice {
@@ -110,6 +115,8 @@ impl Lattice {
             masks: vec![0; n],
             delta,
             zones,
+            cols: Divisor::new(win.ncols as u32),
+            levs: Divisor::new(win.nlev as u32),
         };
         lat.rasterise(margin_m);
         lat.build_masks();
@@ -118,9 +125,8 @@ impl Lattice {
 
     /// The cell at local index `cell`.
     pub fn hex_of(&self, cell: usize) -> Hex {
-        let (cell, ncols) = (cell as u32, self.win.ncols as u32);
-        let col = (cell % ncols) as i32 + self.win.c0;
-        let row = (cell / ncols) as i32 + self.win.w0;
+        let (row, col) = self.cols.div_rem(cell as u32);
+        let (row, col) = (row as i32 + self.win.w0, col as i32 + self.win.c0);
         Hex::new(row - (col >> 1), col)
     }
 

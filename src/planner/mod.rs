@@ -11,6 +11,7 @@ pub mod cli;
 pub mod config;
 pub mod error;
 mod expand;
+pub mod fastdiv;
 pub mod heuristic;
 pub mod hex;
 pub mod json;

@@ -103,7 +103,7 @@ impl State {
     }
     /// From a dense id.
     pub fn from_id(id: u32, lat: &Lattice) -> State {
-        decode(lat, lat.win.nlev, id).0
+        decode(lat, id).0
     }
 }
 
@@ -115,10 +115,9 @@ pub(super) fn block_id(nlev: usize, lev: usize, anchor: usize) -> u32 {
 
 /// The state of `id` and the hex of its cell.
 #[inline]
-fn decode(lat: &Lattice, nlev: usize, id: u32) -> (State, Hex) {
-    // 32-bit division: ids are u32 and so is every cell count that fits MAX_STATES.
-    let (cl, n) = (id >> 4, nlev as u32);
-    let (anchor, lev, heading) = ((cl / n) as usize, (cl % n) as usize, (id & 15) as usize);
+fn decode(lat: &Lattice, id: u32) -> (State, Hex) {
+    let (anchor, lev) = lat.levs.div_rem(id >> 4);
+    let (anchor, lev, heading) = (anchor as usize, lev as usize, (id & 15) as usize);
     let ha = lat.hex_of(anchor);
     let cell = lat.step_par(anchor, (ha.r & 1) as usize, heading);
     (State { cell, lev, heading }, offset(ha, heading, 1))
@@ -224,7 +223,7 @@ fn search_with<Q: OpenList>(
         }
         run.nodes.close(id);
         ctx.expansions += 1;
-        let (s, hex) = decode(lat, lat.win.nlev, id);
+        let (s, hex) = decode(lat, id);
         if ctx.is_goal(id) {
             return Ok(reconstruct(run.nodes, stack, &ctx, id, g));
         }
