@@ -114,19 +114,22 @@ impl<Q: OpenList> Run<'_, Q> {
             let better = sq.hi2 > b.hi2
                 || (sq.hi2 == b.hi2 && (sq.lo2 < b.lo2 || (sq.lo2 == b.lo2 && m.mv < pm)));
             if better {
-                self.nodes.relabel(m.id, m.g, m.mv, sq);
+                // The queued entry carries the old label: update it where the queue can.
+                if let Some(entry) = self.nodes.relabel(m.id, m.g, m.mv, sq) {
+                    self.queue.set_label(entry, sq.hi2.to_bits());
+                }
                 self.faithful(c, m.id);
             }
             return;
         }
-        self.nodes.set(m.id, m.g, m.mv, sq);
         // The successor's cell and level follow from its heading and move (a CTOL climb
         // covers two cells); only queued successors need them.
         let dl = MOVES[m.mv as usize].1;
         let steps = if dl != 0 && c.q.table.mode == VehicleMode::Ctol { 2 } else { 1 };
         let hex = offset(from.0, (m.id & 15) as usize, steps);
         let f = m.g + c.heur.eval(hex, from.1 as i32 + dl);
-        self.queue.push(f, m.g, m.id, sq.hi2.to_bits());
+        let entry = self.queue.push(f, m.g, m.id, sq.hi2.to_bits());
+        self.nodes.set(m.id, m.g, m.mv, sq, entry);
         self.faithful(c, m.id);
     }
 

@@ -10,7 +10,8 @@
 //!   64-byte cache line, so the g values of all same-level successors of a state, which share
 //!   one anchor block, are read with one cache miss.
 //! * the **cold** array, 12 bytes per state (12 per block, no padding): the parent move code
-//!   and the squared speed interval (f32 bits). It is written when a state is (re)labelled and
+//!   with the handle of the state's queue entry above it (so an equal-g relabel can update the
+//!   label the entry carries), and the squared speed interval (f32 bits). It is written when a state is (re)labelled and
 //!   read when it is expanded or tied.
 //!
 //! Both are allocated zeroed, so pages the search never touches are never mapped.
@@ -24,6 +25,8 @@ const BASE_LIMIT: u32 = 1 << 30;
 /// A leg starting with `base` above this clears the array first, so every leg has at least
 /// 2^29 cost units of g range (53 687 cell spacings).
 const BASE_RESET: u32 = 1 << 29;
+/// Queue-entry handles at or above this are not stored (28 bits above the move code).
+const ENTRY_LIMIT: u32 = (1 << 28) - 1;
 /// Slots per block in the id space (12 headings rounded up to a power of two).
 pub const SLOTS: u32 = 16;
 /// Hot slots per 64-byte cache line.
@@ -115,22 +118,30 @@ impl NodeStore {
         v & RELABELLED != 0
     }
 
-    /// Sets the label of `id` at unchanged g, after it was queued: parent move and interval,
-    /// and the relabelled flag.
+    /// Sets the label of `id` at unchanged g, after it was queued: parent move and interval.
+    /// Returns the handle of its queue entry, to update the label the entry carries; without
+    /// one (`NO_ENTRY` at [`NodeStore::set`], or too large to store) the state is flagged
+    /// relabelled instead.
     #[inline]
-    pub fn relabel(&mut self, id: u32, g: u32, mv: u8, sq: Sq) {
-        self.set(id, g, mv, sq);
+    pub fn relabel(&mut self, id: u32, g: u32, mv: u8, sq: Sq) -> Option<u32> {
+        let entry = self.cold[cold_ix(id)][0] >> 4;
+        self.set(id, g, mv, sq, entry);
         let i = self.hot0 + id as usize;
-        self.hot[i] |= RELABELLED;
+        if entry >= ENTRY_LIMIT {
+            self.hot[i] |= RELABELLED;
+            return None;
+        }
+        Some(entry)
     }
 
-    /// Sets g, parent move and interval of `id` (and clears its flags).
+    /// Sets g, parent move, interval and queue-entry handle of `id` (and clears its flags).
     #[inline]
-    pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq) {
+    pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq, entry: u32) {
         let hot = self.base + g.min(BASE_LIMIT - 1 - self.base);
         let i = self.hot0 + id as usize;
         self.hot[i] = hot;
-        self.cold[cold_ix(id)] = [u32::from(mv & 0x0F), sq.lo2.to_bits(), sq.hi2.to_bits()];
+        let word = (entry.min(ENTRY_LIMIT) << 4) | u32::from(mv & 0x0F);
+        self.cold[cold_ix(id)] = [word, sq.lo2.to_bits(), sq.hi2.to_bits()];
         self.max_g = self.max_g.max(g);
     }
 
@@ -178,28 +189,32 @@ mod tests {
         let mut s = NodeStore::new(32);
         s.begin_leg();
         let sq = Sq { lo2: 0.0, hi2: 4.0 };
-        s.set(3, 500, 2, sq);
+        s.set(3, 500, 2, sq, 0);
         s.close(3);
         assert_eq!((s.g(3), s.mv(3), s.is_closed(3), s.sq(3)), (Some(500), 2, true, sq));
         assert_eq!(s.g(4), None);
         s.begin_leg();
         assert_eq!(s.g(3), None);
-        s.set(3, 7, 1, sq);
+        s.set(3, 7, 1, sq, 0);
         assert_eq!((s.g(3), s.is_closed(3)), (Some(7), false));
     }
 
     #[test]
-    fn relabel_keeps_g_and_flags_the_state_until_the_next_set() {
+    fn relabel_keeps_g_and_returns_the_entry_or_flags_the_state() {
         let mut s = NodeStore::new(32);
         s.begin_leg();
-        s.set(5, 40, 0, Sq { lo2: 0.0, hi2: 4.0 });
-        assert!(!NodeStore::relabelled(s.hot_word(5)));
+        s.set(5, 40, 0, Sq { lo2: 0.0, hi2: 4.0 }, 77);
         let better = Sq { lo2: 0.0, hi2: 9.0 };
-        s.relabel(5, 40, 3, better);
-        assert!(NodeStore::relabelled(s.hot_word(5)));
-        assert_eq!((s.g_closed(5), s.mv(5), s.sq(5)), (Some((40, false)), 3, better));
-        s.set(5, 30, 1, better);
+        assert_eq!(s.relabel(5, 40, 3, better), Some(77));
         assert!(!NodeStore::relabelled(s.hot_word(5)));
-        assert_eq!(s.g(5), Some(30));
+        assert_eq!((s.g_closed(5), s.mv(5), s.sq(5)), (Some((40, false)), 3, better));
+        // No entry handle (or one too large to store): the state is flagged instead.
+        s.set(6, 40, 0, Sq { lo2: 0.0, hi2: 4.0 }, u32::MAX);
+        assert_eq!(s.relabel(6, 40, 2, better), None);
+        assert!(NodeStore::relabelled(s.hot_word(6)));
+        assert_eq!((s.g(6), s.mv(6)), (Some(40), 2));
+        s.set(6, 30, 1, better, 3);
+        assert!(!NodeStore::relabelled(s.hot_word(6)));
+        assert_eq!(s.g(6), Some(30));
     }
 }

@@ -21,6 +21,8 @@ use std::collections::BinaryHeap;
 const NIL: u32 = u32::MAX;
 /// The label word of an entry whose list does not carry labels.
 pub const NO_LABEL: u32 = u32::MAX;
+/// The handle of an entry that cannot be updated in place.
+pub const NO_ENTRY: u32 = u32::MAX;
 
 /// One bucket-list entry: `g << 32 | id`, the caller's label word, the next entry.
 #[derive(Debug, Clone, Copy)]
@@ -35,8 +37,11 @@ pub trait OpenList {
     /// Empties the list; `f0` is the start's f, `deep` asks for last-in first-out ties.
     fn reset(&mut self, f0: u32, deep: bool);
     /// Queues state `id` with cost so far `g` and priority `f`, and a label word the list may
-    /// carry back.
-    fn push(&mut self, f: u32, g: u32, id: u32, label: u32);
+    /// carry back; returns a handle for [`OpenList::set_label`] ([`NO_ENTRY`] if none).
+    fn push(&mut self, f: u32, g: u32, id: u32, label: u32) -> u32;
+    /// Replaces the label word of the queued entry `handle` (from [`OpenList::push`], while
+    /// that entry is still queued).
+    fn set_label(&mut self, handle: u32, label: u32);
     /// Removes the first entry; returns `(g, id, label)`, the label [`NO_LABEL`] when the list
     /// did not carry it.
     fn pop(&mut self) -> Option<(u32, u32, u32)>;
@@ -54,9 +59,11 @@ impl OpenList for HeapQueue {
         self.heap.clear();
     }
     #[inline]
-    fn push(&mut self, f: u32, g: u32, id: u32, _label: u32) {
+    fn push(&mut self, f: u32, g: u32, id: u32, _label: u32) -> u32 {
         self.heap.push(Reverse((f, u32::MAX - g, id)));
+        NO_ENTRY
     }
+    fn set_label(&mut self, _handle: u32, _label: u32) {}
     #[inline]
     fn pop(&mut self) -> Option<(u32, u32, u32)> {
         self.heap.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id, NO_LABEL))
@@ -156,17 +163,19 @@ impl BucketQueue {
     }
 
     /// Queues state `id` with cost so far `g` and priority `f`. In deep mode the entry
-    /// carries `label` back out of [`BucketQueue::pop`].
+    /// carries `label` back out of [`BucketQueue::pop`], and the returned handle lets
+    /// [`BucketQueue::set_label`] change it; otherwise the handle is [`NO_ENTRY`] (entries
+    /// move into the current bucket's heap).
     #[inline(always)]
-    pub fn push(&mut self, f: u32, g: u32, id: u32, label: u32) {
+    pub fn push(&mut self, f: u32, g: u32, id: u32, label: u32) -> u32 {
         let k = self.pack(g, id);
         if f <= self.cur_f {
             if self.deep {
                 self.cur_list = self.alloc(Entry { key: k, label, next: self.cur_list });
-            } else {
-                self.cur.push(Reverse(k));
+                return self.cur_list;
             }
-            return;
+            self.cur.push(Reverse(k));
+            return NO_ENTRY;
         }
         let f = f.min(self.cur_f + self.mask);
         let b = (f & self.mask) as usize;
@@ -175,7 +184,17 @@ impl BucketQueue {
             self.bits[b >> 6] |= 1u64 << (b & 63);
             self.in_ring += 1;
         }
-        self.heads[b] = self.alloc(Entry { key: k, label, next: head });
+        let e = self.alloc(Entry { key: k, label, next: head });
+        self.heads[b] = e;
+        if self.deep { e } else { NO_ENTRY }
+    }
+
+    /// Replaces the label of the queued deep-mode entry `handle`.
+    #[inline]
+    pub fn set_label(&mut self, handle: u32, label: u32) {
+        if let Some(e) = self.pool.get_mut(handle as usize) {
+            e.label = label;
+        }
     }
 
     /// Removes the entry with the smallest `(f, g, id)`; returns `(g, id, label)`, the label
@@ -245,8 +264,12 @@ impl OpenList for BucketQueue {
         BucketQueue::reset(self, f0, deep);
     }
     #[inline(always)]
-    fn push(&mut self, f: u32, g: u32, id: u32, label: u32) {
-        BucketQueue::push(self, f, g, id, label);
+    fn push(&mut self, f: u32, g: u32, id: u32, label: u32) -> u32 {
+        BucketQueue::push(self, f, g, id, label)
+    }
+    #[inline]
+    fn set_label(&mut self, handle: u32, label: u32) {
+        BucketQueue::set_label(self, handle, label);
     }
     #[inline]
     fn pop(&mut self) -> Option<(u32, u32, u32)> {

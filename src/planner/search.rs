@@ -195,14 +195,14 @@ fn search_with<Q: OpenList>(
     let heur = GoalHeuristic::new(q.heuristic, t.mode, goal_hex, q.goal.1 as i32, costs);
     let start_id = q.start.id(lat);
     let start_sq = Sq::from_iv(q.start_iv);
-    run.nodes.set(start_id, 0, START_MOVE, start_sq);
     let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
     let deep = labels_cannot_bind(q);
     run.queue.reset(f0, deep);
-    run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
+    let entry = run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
+    run.nodes.set(start_id, 0, START_MOVE, start_sq, entry);
     // With zero minimum speeds every label's minimum is 0, so the maximum carried in a queue
-    // entry is the whole label, unless Algorithm 2 (faithful) or an equal-g relabel changed
-    // the stored one since.
+    // entry is the whole label, unless Algorithm 2 (faithful) changed the stored one since, or
+    // an equal-g relabel that could not update the entry (flagged in the node).
     let entry_labels = deep && q.speed_alg == SpeedAlgorithm::Exact;
     let mut ctx = Ctx {
         lat,
