@@ -65,7 +65,7 @@ impl<Q: OpenList> Run<'_, Q> {
             let j = 31 - turns.leading_zeros() as usize;
             turns &= !(1 << j);
             let h2 = (h + j + HEADINGS - 3) % HEADINGS;
-            let m = Succ { id: block + h2 as u32, g: g + t.cost_s[h2 & 1], mv: TURN_MOVE[j] };
+            let m = Succ { id: block + h2 as u32, g: g + c.straight_cost[h2], mv: TURN_MOVE[j] };
             let lim = c.turns.lim[j];
             let sq = || iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
             self.try_move(c, m, line[h2], from, sq);
@@ -87,6 +87,9 @@ impl<Q: OpenList> Run<'_, Q> {
         from: (Hex, usize),
         sq: impl FnOnce() -> Option<Sq>,
     ) {
+        if self.nodes.worse(old, m.g) {
+            return;
+        }
         let old = self.nodes.unpack(old);
         if let Some((g_old, closed)) = old {
             if m.g > g_old {
@@ -183,6 +186,8 @@ pub(super) struct Ctx<'a> {
     /// cannot be a goal): a state is a goal iff its id is there.
     pub(super) goal_ids: [u32; SLOTS as usize],
     pub(super) turns: Turns,
+    /// The cost of the Straight along heading h at index h.
+    pub(super) straight_cost: [u32; HEADINGS],
     pub(super) target: Option<Sq>,
     pub(super) inconsistent: bool,
     pub(super) expansions: u32,

@@ -105,6 +105,14 @@ impl NodeStore {
         line
     }
 
+    /// Whether a state with hot word `v` is touched in this leg with a g below `g` (so
+    /// reaching it at cost `g` is no improvement). Untouched words wrap to at least
+    /// 2^32 − 2^29 > any g.
+    #[inline(always)]
+    pub fn worse(&self, v: u32, g: u32) -> bool {
+        g > (v & !(CLOSED | RELABELLED)).wrapping_sub(self.base)
+    }
+
     /// A hot word as `(g, closed)`, `None` when untouched in this leg.
     #[inline]
     pub fn unpack(&self, v: u32) -> Option<(u32, bool)> {

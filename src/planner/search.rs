@@ -211,6 +211,7 @@ fn search_with<Q: OpenList>(
         nlev: lat.win.nlev,
         goal_ids: goal_ids(lat, q),
         turns: Turns::new(&q.table),
+        straight_cost: std::array::from_fn(|h| t.cost_s[h & 1]),
         target: q.target.map(Sq::from_iv),
         inconsistent: q.heuristic == Heuristic::Vancouver,
         expansions: 0,
