@@ -258,33 +258,31 @@ impl Lattice {
         }
     }
 
-    /// Builds the masks level by level (`level · ncells + cell`), then stores them cell-major.
+    /// Builds the masks level by level (written cell-major, `cell · nlev + level`); a level
+    /// whose blocked cells equal the level below copies that level's masks.
     fn build_masks(&mut self) {
         let (ncells, nlev) = (self.win.ncells(), self.win.nlev);
-        for l in 0..self.win.nlev {
+        for l in 0..nlev {
             let layer = l * ncells..(l + 1) * ncells;
             if l > 0
                 && self.blocked[layer.clone()] == self.blocked[layer.start - ncells..layer.start]
             {
-                self.masks.copy_within(layer.start - ncells..layer.start, layer.start);
+                for cell in self.masks.chunks_exact_mut(nlev) {
+                    cell[l] = cell[l - 1];
+                }
                 continue;
             }
-            self.build_layer_masks(layer.start);
+            self.build_level_masks(l);
         }
-        let by_level = std::mem::take(&mut self.masks);
-        self.masks = (0..ncells)
-            .flat_map(|cell| (0..nlev).map(move |l| l * ncells + cell))
-            .map(|i| by_level[i])
-            .collect();
     }
 
-    /// Masks of one level whose cells start at `base`: a move along `h` is legal when the
-    /// target is free and, for a diagonal, both flanking edge neighbours are free.
-    fn build_layer_masks(&mut self, base: usize) {
+    /// Masks of level `l`: a move along `h` is legal when the target is free and, for a
+    /// diagonal, both flanking edge neighbours are free.
+    fn build_level_masks(&mut self, l: usize) {
         const EVEN: u32 = 0b0101_0101_0101;
-        let (ncols, nrows) = (self.win.ncols, self.win.nrows);
+        let (ncols, nrows, nlev) = (self.win.ncols, self.win.nrows, self.win.nlev);
+        let base = l * ncols * nrows;
         let blocked = &self.blocked[base..base + ncols * nrows];
-        let masks = &mut self.masks[base..base + ncols * nrows];
         for w in BORDER..nrows.saturating_sub(BORDER) {
             for c in BORDER..ncols.saturating_sub(BORDER) {
                 let cell = w * ncols + c;
@@ -298,7 +296,7 @@ impl Lattice {
                 }
                 let rot_l = ((nb << 1) | (nb >> 11)) & 0xFFF; // bit h = neighbour h − 1
                 let rot_r = ((nb >> 1) | (nb << 11)) & 0xFFF; // bit h = neighbour h + 1
-                masks[cell] = (nb & (EVEN | (rot_l & rot_r))) as u16;
+                self.masks[cell * nlev + l] = (nb & (EVEN | (rot_l & rot_r))) as u16;
             }
         }
     }
