@@ -106,51 +106,81 @@ fn median(mut v: Vec<f64>) -> f64 {
     if v.is_empty() { f64::NAN } else { v[v.len() / 2] }
 }
 
+/// Passes of the 20 queries per row of the summary (Dijkstra: one, it takes seconds).
+const PASSES: usize = 7;
+
+/// One summary row from `passes` runs of the 20 queries: the fastest pass (fewest total ms)
+/// gives median and mean ms per query and expansions per second; the median pass gives a
+/// second rate, so the spread on a shared machine shows.
+struct Row {
+    median_ms: f64,
+    mean_ms: f64,
+    mexp_best: f64,
+    mexp_median: f64,
+    expansions: u64,
+    runs: Vec<(f64, Option<LegPath>)>,
+}
+
+fn row(sc: &ScenarioA, s: &mut Searcher, h: Heuristic, passes: usize) -> Row {
+    let mut all: Vec<Vec<(f64, Option<LegPath>)>> =
+        (0..passes).map(|_| run_all(sc, s, h)).collect();
+    let total = |r: &Vec<(f64, Option<LegPath>)>| r.iter().map(|x| x.0).sum::<f64>();
+    all.sort_by(|a, b| total(a).total_cmp(&total(b)));
+    let exp: u64 =
+        all[0].iter().filter_map(|r| r.1.as_ref()).map(|p| u64::from(p.expansions)).sum();
+    let rate = |r: &Vec<(f64, Option<LegPath>)>| exp as f64 / total(r) / 1e3;
+    let mexp_median = rate(&all[all.len() / 2]);
+    let runs = all.swap_remove(0);
+    Row {
+        median_ms: median(runs.iter().map(|r| r.0).collect()),
+        mean_ms: total(&runs) / sc.queries.len() as f64,
+        mexp_best: rate(&runs),
+        mexp_median,
+        expansions: exp,
+        runs,
+    }
+}
+
 fn summary_a(sc: &ScenarioA) {
     let mut s = Searcher::new(&sc.lat, queue_span(&sc.table));
     let optimum: Vec<Option<u32>> = run_all(sc, &mut s, Heuristic::Dodecagonal)
         .into_iter()
         .map(|(_, p)| p.map(|p| p.cost))
         .collect();
-    println!("(a) 256x256x8, 120 cylinders, 20 queries >= 150 cells");
-    println!("heuristic      median_ms  mean_ms  Mexp/s  exp/query  cost/optimum");
+    println!("(a) 256x256x8, 120 cylinders, 20 queries >= 150 cells; fastest of {PASSES} passes");
+    println!("heuristic      median_ms  mean_ms  Mexp/s  (median pass)  exp/query  cost/optimum");
     for h in [Heuristic::Dodecagonal, Heuristic::Vancouver, Heuristic::Zero] {
-        let runs = run_all(sc, &mut s, h);
-        let ms: Vec<f64> = runs.iter().map(|r| r.0).collect();
-        let exp: u64 =
-            runs.iter().filter_map(|r| r.1.as_ref()).map(|p| u64::from(p.expansions)).sum();
-        let total_ms: f64 = ms.iter().sum();
+        let r = row(sc, &mut s, h, if h == Heuristic::Zero { 1 } else { PASSES });
         let (mut c, mut o) = (0u64, 0u64);
-        for (r, opt) in runs.iter().zip(&optimum) {
-            if let (Some(p), Some(opt)) = (&r.1, opt) {
+        for (run, opt) in r.runs.iter().zip(&optimum) {
+            if let (Some(p), Some(opt)) = (&run.1, opt) {
                 c += u64::from(p.cost);
                 o += u64::from(*opt);
             }
         }
-        let found = runs.iter().filter(|r| r.1.is_some()).count().max(1);
+        let found = r.runs.iter().filter(|x| x.1.is_some()).count().max(1);
         println!(
-            "{:<14} {:>9.2} {:>8.2} {:>7.2} {:>10.0} {:>13.4}",
+            "{:<14} {:>9.2} {:>8.2} {:>7.2} {:>14.2} {:>10.0} {:>13.4}",
             format!("{h:?}"),
-            median(ms),
-            total_ms / sc.queries.len() as f64,
-            exp as f64 / total_ms / 1e3,
-            exp as f64 / found as f64,
+            r.median_ms,
+            r.mean_ms,
+            r.mexp_best,
+            r.mexp_median,
+            r.expansions as f64 / found as f64,
             c as f64 / o.max(1) as f64
         );
     }
     // Baseline: the same search with a plain binary-heap open list.
     let mut heap = Searcher::with_binary_heap(&sc.lat);
-    let runs = run_all(sc, &mut heap, Heuristic::Dodecagonal);
-    let ms: Vec<f64> = runs.iter().map(|r| r.0).collect();
-    let exp: u64 = runs.iter().filter_map(|r| r.1.as_ref()).map(|p| u64::from(p.expansions)).sum();
-    let total_ms: f64 = ms.iter().sum();
+    let r = row(sc, &mut heap, Heuristic::Dodecagonal, PASSES);
     println!(
-        "{:<14} {:>9.2} {:>8.2} {:>7.2} {:>10.0}",
+        "{:<14} {:>9.2} {:>8.2} {:>7.2} {:>14.2} {:>10.0}",
         "Dodec+binheap",
-        median(ms),
-        total_ms / sc.queries.len() as f64,
-        exp as f64 / total_ms / 1e3,
-        exp as f64 / sc.queries.len() as f64
+        r.median_ms,
+        r.mean_ms,
+        r.mexp_best,
+        r.mexp_median,
+        r.expansions as f64 / sc.queries.len() as f64
     );
 }
 

@@ -64,7 +64,7 @@ impl<Q: OpenList> Run<'_, Q> {
         while turns != 0 {
             let j = 31 - turns.leading_zeros() as usize;
             turns &= !(1 << j);
-            let h2 = (h + j + HEADINGS - 3) % HEADINGS;
+            let h2 = usize::from(TURN_HEADING[h][j]);
             let m = Succ { id: block + h2 as u32, g: g + c.straight_cost[h2], mv: TURN_MOVE[j] };
             let lim = c.turns.lim[j];
             let sq = || iv.meet(lim).and_then(|it| t.straight(it, h2 & 1));
@@ -196,6 +196,21 @@ pub(super) struct Ctx<'a> {
 
 /// Move code of the turn by `j − 3` steps of 30° (index 3, no turn, is the Straight).
 const TURN_MOVE: [u8; 7] = [1, 2, 3, 0, 4, 5, 6];
+
+/// The heading after turning from `h` by `j − 3` steps of 30°: `TURN_HEADING[h][j]`.
+const TURN_HEADING: [[u8; 7]; HEADINGS] = {
+    let mut t = [[0u8; 7]; HEADINGS];
+    let mut h = 0;
+    while h < HEADINGS {
+        let mut j = 0;
+        while j < 7 {
+            t[h][j] = ((h + j + HEADINGS - 3) % HEADINGS) as u8;
+            j += 1;
+        }
+        h += 1;
+    }
+    t
+};
 
 /// The turns a leg allows, indexed by `j` = turn steps + 3.
 #[derive(Debug, Clone, Copy)]
