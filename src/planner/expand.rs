@@ -112,7 +112,13 @@ impl<Q: OpenList> Run<'_, Q> {
             }
         }
         if old.is_some_and(|(g_old, _)| g_old == m.g) {
-            let b = self.nodes.sq(m.id);
+            let b = if self.nodes.tracks_intervals() {
+                self.nodes.sq(m.id)
+            } else {
+                // The entry carries the label (minimum 0).
+                let label = self.queue.label(self.nodes.entry(m.id));
+                Sq { lo2: 0.0, hi2: f32::from_bits(label) }
+            };
             let pm = self.nodes.mv(m.id);
             let better = sq.hi2 > b.hi2
                 || (sq.hi2 == b.hi2 && (sq.lo2 < b.lo2 || (sq.lo2 == b.lo2 && m.mv < pm)));

@@ -1,20 +1,24 @@
-//! Per-state search memory, reused across legs without clearing, in two flat arrays indexed by
-//! the dense state id (`block · 16 + heading`, see `search::State::id`):
+//! Per-state search memory, reused across legs without clearing, indexed by the dense state
+//! id (`block · 16 + heading`, see `search::State::id`). A block (the 12 heading states of one
+//! anchor cell and level, 16 slots) is two aligned 64-byte cache lines, 128-byte aligned so
+//! the adjacent-line prefetcher fetches them together:
 //!
-//! * the **hot** array, one `u32` per state: bit 31 is the closed flag, bit 30 the
-//!   relabelled flag (the label changed at equal g after the state was queued, so a label
-//!   carried in its queue entry is stale), bits 0–29 hold `base + g` for states touched in the
-//!   current leg. `base` grows by more than the largest g
-//!   of each leg, so any older value is below it and reads as "untouched": this generation
-//!   counter replaces clearing. A block of 16 slots (12 headings, 4 unused) is one aligned
-//!   64-byte cache line, so the g values of all same-level successors of a state, which share
-//!   one anchor block, are read with one cache miss.
-//! * the **cold** array, 12 bytes per state (12 per block, no padding): the parent move code
-//!   with the handle of the state's queue entry above it (so an equal-g relabel can update the
-//!   label the entry carries), and the squared speed interval (f32 bits). It is written when a state is (re)labelled and
-//!   read when it is expanded or tied.
+//! * the **hot** line, one `u32` per slot: bit 31 is the closed flag, bit 30 the relabelled
+//!   flag (the label changed at equal g after the state was queued, so a label carried in its
+//!   queue entry is stale), bits 0–29 hold `base + g` for states touched in the current leg.
+//!   `base` grows by more than the largest g of each leg, so any older value is below it and
+//!   reads as "untouched": this generation counter replaces clearing. The g values of all
+//!   same-level successors of a state, which share one anchor block, are read with one miss.
+//!   Slots 12–14 hold the 12 parent move codes, a byte each.
+//! * the **meta** line, one `u32` per slot: the handle of the state's queue entry (so an
+//!   equal-g relabel can update the label the entry carries).
 //!
-//! Both are allocated zeroed, so pages the search never touches are never mapped.
+//! The speed intervals (squared, f32 bits) are in a separate array that a leg uses only when
+//! its queue entries do not carry the labels ([`NodeStore::begin_leg`] with `track`): in the
+//! deep search the entry carries a label's maximum (its minimum is 0), and the path's
+//! intervals are replayed from its moves.
+//!
+//! All arrays are allocated zeroed, so pages the search never touches are never mapped.
 
 use super::moves::Sq;
 
@@ -25,56 +29,61 @@ const BASE_LIMIT: u32 = 1 << 30;
 /// A leg starting with `base` above this clears the array first, so every leg has at least
 /// 2^29 cost units of g range (53 687 cell spacings).
 const BASE_RESET: u32 = 1 << 29;
-/// Queue-entry handles at or above this are not stored (28 bits above the move code).
-const ENTRY_LIMIT: u32 = (1 << 28) - 1;
 /// Slots per block in the id space (12 headings rounded up to a power of two).
 pub const SLOTS: u32 = 16;
-/// Hot slots per 64-byte cache line.
-const LINE_SLOTS: usize = 64 / 4;
+/// Words per 64-byte cache line (one line of hot words per block).
+pub const LINE_SLOTS: usize = 64 / 4;
+/// Words per block: the hot line and the meta line.
+const BLOCK_WORDS: usize = 2 * LINE_SLOTS;
 
 /// The node arrays.
 #[derive(Debug)]
 pub struct NodeStore {
-    hot: Vec<u32>,
-    /// Index of id 0 in `hot` (aligns blocks to cache lines).
-    hot0: usize,
-    cold: Vec<[u32; 3]>,
+    /// The blocks, [`BLOCK_WORDS`] words each, block 0 at `words[start]`.
+    words: Vec<u32>,
+    /// Index of block 0 in `words` (aligns blocks to 128 bytes).
+    start: usize,
+    /// Squared intervals by id ([`Sq::to_word`]), used by tracking legs only.
+    sqs: Vec<u64>,
+    track: bool,
     base: u32,
     max_g: u32,
-}
-
-/// Index of `id` in the cold array (12 states per block).
-#[inline]
-fn cold_ix(id: u32) -> usize {
-    (id >> 4) as usize * 12 + (id & 15) as usize
 }
 
 impl NodeStore {
     /// Arrays for ids `0..n` (`n` a multiple of [`SLOTS`]).
     pub fn new(n: usize) -> Self {
-        let hot = vec![0u32; n + LINE_SLOTS];
+        let words = vec![0u32; n / SLOTS as usize * BLOCK_WORDS + BLOCK_WORDS];
         // Pointer-to-integer cast only to find the alignment; nothing is dereferenced.
-        let misalign = (hot.as_ptr() as usize / 4) % LINE_SLOTS;
-        let hot0 = (LINE_SLOTS - misalign) % LINE_SLOTS;
-        let cold = vec![[0u32; 3]; n / SLOTS as usize * 12];
-        NodeStore { hot, hot0, cold, base: 1, max_g: 0 }
+        let misalign = (words.as_ptr() as usize / 4) % BLOCK_WORDS;
+        let start = (BLOCK_WORDS - misalign) % BLOCK_WORDS;
+        NodeStore { words, start, sqs: vec![0; n], track: true, base: 1, max_g: 0 }
     }
 
-    /// Starts a new leg: every state becomes untouched.
-    pub fn begin_leg(&mut self) {
+    /// Starts a new leg: every state becomes untouched. With `track`, the leg stores every
+    /// state's interval ([`NodeStore::sq`]); without, only g, moves and entry handles.
+    pub fn begin_leg(&mut self, track: bool) {
         let next = u64::from(self.base) + u64::from(self.max_g) + 1;
         if next >= u64::from(BASE_RESET) {
-            self.hot.fill(0);
+            self.words.fill(0);
             self.base = 1;
         } else {
             self.base = next as u32;
         }
         self.max_g = 0;
+        self.track = track;
     }
 
+    /// Whether this leg stores intervals.
     #[inline]
-    fn hot(&self, id: u32) -> u32 {
-        self.hot[self.hot0 + id as usize]
+    pub fn tracks_intervals(&self) -> bool {
+        self.track
+    }
+
+    /// Index of the hot word of `id` (its meta word is [`LINE_SLOTS`] further).
+    #[inline]
+    fn ix(&self, id: u32) -> usize {
+        self.start + (id >> 4) as usize * BLOCK_WORDS + (id & 15) as usize
     }
 
     /// The g of `id` if touched in this leg.
@@ -86,22 +95,22 @@ impl NodeStore {
     /// The g of `id` and whether it is closed, if touched in this leg.
     #[inline]
     pub fn g_closed(&self, id: u32) -> Option<(u32, bool)> {
-        self.unpack(self.hot(id))
+        self.unpack(self.hot_word(id))
     }
 
     /// The raw hot word of `id` (decode with [`NodeStore::unpack`]); lets a caller load
     /// several words before using any.
     #[inline]
     pub fn hot_word(&self, id: u32) -> u32 {
-        self.hot(id)
+        self.words[self.ix(id)]
     }
 
     /// The raw hot words of the 16 slots of the block starting at `block` (one cache line).
     #[inline]
     pub fn block_words(&self, block: u32) -> [u32; LINE_SLOTS] {
-        let i = self.hot0 + block as usize;
+        let i = self.ix(block);
         let mut line = [0u32; LINE_SLOTS];
-        line.copy_from_slice(&self.hot[i..i + LINE_SLOTS]);
+        line.copy_from_slice(&self.words[i..i + LINE_SLOTS]);
         line
     }
 
@@ -126,65 +135,84 @@ impl NodeStore {
         v & RELABELLED != 0
     }
 
+    /// The queue-entry handle stored for `id`.
+    #[inline]
+    pub fn entry(&self, id: u32) -> u32 {
+        self.words[self.ix(id) + LINE_SLOTS]
+    }
+
+    /// Index of the word holding the move code of `id` (a heading slot, 0–11), and the
+    /// code's shift in it.
+    #[inline]
+    fn mv_ix(&self, id: u32) -> (usize, u32) {
+        let h = (id & 15) as usize;
+        (self.ix(id) - h + 12 + h / 4, (h % 4) as u32 * 8)
+    }
+
     /// Sets the label of `id` at unchanged g, after it was queued: parent move and interval.
     /// Returns the handle of its queue entry, to update the label the entry carries; without
-    /// one (`NO_ENTRY` at [`NodeStore::set`], or too large to store) the state is flagged
-    /// relabelled instead.
+    /// one (`NO_ENTRY` at [`NodeStore::set`]) the state is flagged relabelled instead.
     #[inline]
     pub fn relabel(&mut self, id: u32, g: u32, mv: u8, sq: Sq) -> Option<u32> {
-        let entry = self.cold[cold_ix(id)][0] >> 4;
+        let entry = self.entry(id);
         self.set(id, g, mv, sq, entry);
-        let i = self.hot0 + id as usize;
-        if entry >= ENTRY_LIMIT {
-            self.hot[i] |= RELABELLED;
+        if entry == u32::MAX {
+            let i = self.ix(id);
+            self.words[i] |= RELABELLED;
             return None;
         }
         Some(entry)
     }
 
-    /// Sets g, parent move, interval and queue-entry handle of `id` (and clears its flags).
+    /// Sets g, parent move, interval (when tracked) and queue-entry handle of `id`, and
+    /// clears its flags.
     #[inline]
     pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq, entry: u32) {
-        let hot = self.base + g.min(BASE_LIMIT - 1 - self.base);
-        let i = self.hot0 + id as usize;
-        self.hot[i] = hot;
-        let word = (entry.min(ENTRY_LIMIT) << 4) | u32::from(mv & 0x0F);
-        self.cold[cold_ix(id)] = [word, sq.lo2.to_bits(), sq.hi2.to_bits()];
+        let i = self.ix(id);
+        self.words[i] = self.base + g.min(BASE_LIMIT - 1 - self.base);
+        self.words[i + LINE_SLOTS] = entry;
+        let (m, shift) = self.mv_ix(id);
+        let w = &mut self.words[m];
+        *w = (*w & !(0xFF << shift)) | (u32::from(mv) << shift);
+        if self.track {
+            self.set_sq(id, sq);
+        }
         self.max_g = self.max_g.max(g);
     }
 
     /// Marks `id` closed.
     #[inline]
     pub fn close(&mut self, id: u32) {
-        let i = self.hot0 + id as usize;
-        self.hot[i] |= CLOSED;
+        let i = self.ix(id);
+        self.words[i] |= CLOSED;
     }
 
     /// Whether `id` (touched in this leg) is closed.
     #[inline]
     pub fn is_closed(&self, id: u32) -> bool {
-        self.hot(id) & CLOSED != 0
+        self.hot_word(id) & CLOSED != 0
     }
 
     /// Parent move code of `id`.
     #[inline]
     pub fn mv(&self, id: u32) -> u8 {
-        (self.cold[cold_ix(id)][0] & 0x0F) as u8
+        let (m, shift) = self.mv_ix(id);
+        (self.words[m] >> shift) as u8
     }
 
-    /// Squared speed interval of `id`.
+    /// Squared speed interval of `id` (tracking legs only).
     #[inline]
     pub fn sq(&self, id: u32) -> Sq {
-        let [_, lo, hi] = self.cold[cold_ix(id)];
-        Sq { lo2: f32::from_bits(lo), hi2: f32::from_bits(hi) }
+        debug_assert!(self.track, "intervals are stored in tracking legs only");
+        Sq::from_word(self.sqs.get(id as usize).copied().unwrap_or(0))
     }
 
-    /// Overwrites the interval of `id` (Algorithm 2).
+    /// Overwrites the interval of `id` (tracking legs; Algorithm 2).
     #[inline]
     pub fn set_sq(&mut self, id: u32, sq: Sq) {
-        let n = &mut self.cold[cold_ix(id)];
-        n[1] = sq.lo2.to_bits();
-        n[2] = sq.hi2.to_bits();
+        if let Some(w) = self.sqs.get_mut(id as usize) {
+            *w = sq.to_word();
+        }
     }
 }
 
@@ -195,22 +223,37 @@ mod tests {
     #[test]
     fn legs_forget_earlier_states() {
         let mut s = NodeStore::new(32);
-        s.begin_leg();
+        s.begin_leg(true);
         let sq = Sq { lo2: 0.0, hi2: 4.0 };
         s.set(3, 500, 2, sq, 0);
         s.close(3);
         assert_eq!((s.g(3), s.mv(3), s.is_closed(3), s.sq(3)), (Some(500), 2, true, sq));
         assert_eq!(s.g(4), None);
-        s.begin_leg();
+        s.begin_leg(true);
         assert_eq!(s.g(3), None);
         s.set(3, 7, 1, sq, 0);
         assert_eq!((s.g(3), s.is_closed(3)), (Some(7), false));
     }
 
     #[test]
+    fn untracked_legs_keep_g_moves_and_entries() {
+        let mut s = NodeStore::new(64);
+        s.begin_leg(false);
+        assert!(!s.tracks_intervals());
+        for (id, mv) in [(16u32, 1u8), (17, 8), (26, 6), (27, 15)] {
+            s.set(id, 100 + id, mv, Sq { lo2: 0.0, hi2: 1.0 }, 1000 + id);
+        }
+        for (id, mv) in [(16u32, 1u8), (17, 8), (26, 6), (27, 15)] {
+            assert_eq!((s.g(id), s.mv(id), s.entry(id)), (Some(100 + id), mv, 1000 + id));
+        }
+        assert_eq!(s.relabel(17, 117, 2, Sq { lo2: 0.0, hi2: 2.0 }), Some(1017));
+        assert_eq!((s.mv(17), s.mv(16), s.mv(27)), (2, 1, 15), "move codes share words");
+    }
+
+    #[test]
     fn relabel_keeps_g_and_returns_the_entry_or_flags_the_state() {
         let mut s = NodeStore::new(32);
-        s.begin_leg();
+        s.begin_leg(true);
         s.set(5, 40, 0, Sq { lo2: 0.0, hi2: 4.0 }, 77);
         let better = Sq { lo2: 0.0, hi2: 9.0 };
         assert_eq!(s.relabel(5, 40, 3, better), Some(77));

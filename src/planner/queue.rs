@@ -42,6 +42,10 @@ pub trait OpenList {
     /// Replaces the label word of the queued entry `handle` (from [`OpenList::push`], while
     /// that entry is still queued).
     fn set_label(&mut self, handle: u32, label: u32);
+    /// The label word of the queued entry `handle` ([`NO_LABEL`] if not carried).
+    fn label(&self, handle: u32) -> u32;
+    /// Whether popped entries carry the labels pushed with them.
+    fn carries_labels(&self) -> bool;
     /// Removes the first entry; returns `(g, id, label)`, the label [`NO_LABEL`] when the list
     /// did not carry it.
     fn pop(&mut self) -> Option<(u32, u32, u32)>;
@@ -64,6 +68,12 @@ impl OpenList for HeapQueue {
         NO_ENTRY
     }
     fn set_label(&mut self, _handle: u32, _label: u32) {}
+    fn label(&self, _handle: u32) -> u32 {
+        NO_LABEL
+    }
+    fn carries_labels(&self) -> bool {
+        false
+    }
     #[inline]
     fn pop(&mut self) -> Option<(u32, u32, u32)> {
         self.heap.pop().map(|Reverse((_, ng, id))| (u32::MAX - ng, id, NO_LABEL))
@@ -270,6 +280,13 @@ impl OpenList for BucketQueue {
     #[inline]
     fn set_label(&mut self, handle: u32, label: u32) {
         BucketQueue::set_label(self, handle, label);
+    }
+    #[inline]
+    fn label(&self, handle: u32) -> u32 {
+        self.pool.get(handle as usize).map_or(NO_LABEL, |e| e.label)
+    }
+    fn carries_labels(&self) -> bool {
+        self.deep
     }
     #[inline]
     fn pop(&mut self) -> Option<(u32, u32, u32)> {

@@ -188,7 +188,6 @@ fn search_with<Q: OpenList>(
     lat: &Lattice,
     q: &LegQuery,
 ) -> Result<LegPath, SearchFailure> {
-    run.nodes.begin_leg();
     let t = &q.table;
     let costs = (t.cost_s[0], t.cost_s[1], t.cost_vert);
     let goal_hex = lat.hex_of(q.goal.0);
@@ -198,12 +197,14 @@ fn search_with<Q: OpenList>(
     let f0 = heur.eval(lat.hex_of(q.start.cell), q.start.lev as i32);
     let deep = labels_cannot_bind(q);
     run.queue.reset(f0, deep);
-    let entry = run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
-    run.nodes.set(start_id, 0, START_MOVE, start_sq, entry);
     // With zero minimum speeds every label's minimum is 0, so the maximum carried in a queue
     // entry is the whole label, unless Algorithm 2 (faithful) changed the stored one since, or
     // an equal-g relabel that could not update the entry (flagged in the node).
-    let entry_labels = deep && q.speed_alg == SpeedAlgorithm::Exact;
+    let entry_labels = deep && q.speed_alg == SpeedAlgorithm::Exact && run.queue.carries_labels();
+    // Such a leg stores no intervals: every relabel updates its entry.
+    run.nodes.begin_leg(!entry_labels);
+    let entry = run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
+    run.nodes.set(start_id, 0, START_MOVE, start_sq, entry);
     let mut ctx = Ctx {
         lat,
         q,
@@ -257,13 +258,45 @@ fn reconstruct(nodes: &NodeStore, stack: &mut Vec<u32>, c: &Ctx, goal: u32, cost
         id = p.id(c.lat);
     }
     let ids: Vec<u32> = stack.iter().rev().copied().collect();
-    LegPath {
-        states: ids.iter().map(|&i| State::from_id(i, c.lat)).collect(),
-        moves: ids.iter().map(|&i| nodes.mv(i)).collect(),
-        intervals: ids.iter().map(|&i| nodes.sq(i).to_iv()).collect(),
-        cost,
-        expansions: c.expansions,
+    let states: Vec<State> = ids.iter().map(|&i| State::from_id(i, c.lat)).collect();
+    let moves: Vec<u8> = ids.iter().map(|&i| nodes.mv(i)).collect();
+    let intervals = if nodes.tracks_intervals() {
+        ids.iter().map(|&i| nodes.sq(i).to_iv()).collect()
+    } else {
+        replay_intervals(c, &states, &moves)
+    };
+    LegPath { states, moves, intervals, cost, expansions: c.expansions }
+}
+
+/// The stored labels along a path, recomputed from the start interval and the moves exactly
+/// as the search computed them (for legs that do not store intervals: exact labels never
+/// change once set, and an equal-g relabel takes the label of the new parent).
+fn replay_intervals(c: &Ctx, states: &[State], moves: &[u8]) -> Vec<Interval> {
+    let t = &c.q.table;
+    let mut iv = Sq::from_iv(c.q.start_iv);
+    let mut out = Vec::with_capacity(states.len());
+    out.push(iv.to_iv());
+    for (i, (s, &mv)) in states.iter().zip(moves).enumerate().skip(1) {
+        let par = s.heading & 1;
+        let (k, dl) = MOVES[mv as usize];
+        let next = if k != 0 {
+            t.lim_t[(k.unsigned_abs() - 1) as usize]
+                .and_then(|lim| iv.meet(lim))
+                .and_then(|it| t.straight(it, par))
+        } else if dl != 0 {
+            iv.meet(t.lim_p).and_then(|it| t.straight(it, par))
+        } else {
+            t.straight(iv, par)
+        };
+        let next = if i + 1 == states.len() {
+            next.and_then(|x| c.target.map_or(Some(x), |tg| x.meet(tg)))
+        } else {
+            next
+        };
+        iv = next.expect("the label of a reached state replays");
+        out.push(iv.to_iv());
     }
+    out
 }
 
 /// Deep (LIFO) tie-breaking is safe when no label can ever refuse a move: every minimum speed
