@@ -105,7 +105,8 @@ impl NodeStore {
         self.words[self.ix(id)]
     }
 
-    /// The raw hot words of the 16 slots of the block starting at `block` (one cache line).
+    /// The raw hot words of the block starting at id `block` (one cache line; words 12–14
+    /// hold move codes, not states).
     #[inline]
     pub fn block_words(&self, block: u32) -> [u32; LINE_SLOTS] {
         let i = self.ix(block);
