@@ -143,6 +143,8 @@ pub struct Searcher {
     heap: HeapQueue,
     /// Use the heap for every heuristic (the benchmark's baseline).
     heap_only: bool,
+    /// Store every interval even where the queue entries carry them (tests compare both).
+    always_track: bool,
     stack: Vec<u32>,
 }
 
@@ -161,6 +163,7 @@ impl Searcher {
             queue: BucketQueue::new(span),
             heap: HeapQueue::default(),
             heap_only: false,
+            always_track: false,
             stack: Vec::new(),
         }
     }
@@ -171,22 +174,23 @@ impl Searcher {
     /// [`SearchFailure`] when the goal is unreachable or the budget runs out.
     pub fn search(&mut self, lat: &Lattice, q: &LegQuery) -> Result<LegPath, SearchFailure> {
         // The Vancouver heuristic is inconsistent: use the binary-heap open list for it.
+        let track = self.always_track;
         if self.heap_only || q.heuristic == Heuristic::Vancouver {
             let mut run = Run { nodes: &mut self.nodes, queue: &mut self.heap };
-            search_with(&mut run, &mut self.stack, lat, q)
+            search_with(&mut run, &mut self.stack, (lat, q), track)
         } else {
             let mut run = Run { nodes: &mut self.nodes, queue: &mut self.queue };
-            search_with(&mut run, &mut self.stack, lat, q)
+            search_with(&mut run, &mut self.stack, (lat, q), track)
         }
     }
 }
 
-/// A* for `q` on `lat` with the open list of `run`.
+/// A* for `q` on `lat` with the open list of `run` (`always_track`: store every interval).
 fn search_with<Q: OpenList>(
     run: &mut Run<'_, Q>,
     stack: &mut Vec<u32>,
-    lat: &Lattice,
-    q: &LegQuery,
+    (lat, q): (&Lattice, &LegQuery),
+    always_track: bool,
 ) -> Result<LegPath, SearchFailure> {
     let t = &q.table;
     let costs = (t.cost_s[0], t.cost_s[1], t.cost_vert);
@@ -202,7 +206,7 @@ fn search_with<Q: OpenList>(
     // an equal-g relabel that could not update the entry (flagged in the node).
     let entry_labels = deep && q.speed_alg == SpeedAlgorithm::Exact && run.queue.carries_labels();
     // Such a leg stores no intervals: every relabel updates its entry.
-    run.nodes.begin_leg(!entry_labels);
+    run.nodes.begin_leg(always_track || !entry_labels);
     let entry = run.queue.push(f0, 0, start_id, start_sq.hi2.to_bits());
     run.nodes.set(start_id, 0, START_MOVE, start_sq, entry);
     let mut ctx = Ctx {
@@ -326,4 +330,63 @@ fn goal_ids(lat: &Lattice, q: &LegQuery) -> [u32; SLOTS as usize] {
             _ => u32::MAX,
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::config::PlannerConfig;
+    use crate::planner::lattice::Window;
+    use crate::planner::mission::queue_span;
+    use crate::planner::moves::Limits;
+    use crate::planner::zones::{ShapeNe, ZoneNe};
+
+    /// The deep search stores no intervals: its queue entries carry them and the path replays
+    /// them. Storing them as well must give the same path, moves and intervals.
+    #[test]
+    fn replayed_intervals_equal_stored_ones() {
+        let cfg = PlannerConfig { alt_min_m: 30.0, alt_max_m: 60.0, ..PlannerConfig::default() };
+        let (lmin, lmax) = cfg.level_range();
+        let win =
+            Window { c0: 0, w0: 0, ncols: 48, nrows: 48, lmin, nlev: (lmax - lmin + 1) as usize };
+        let zones = (0..6)
+            .map(|i| ZoneNe {
+                shape: ShapeNe::Circle {
+                    centre: (100.0 + 130.0 * f64::from(i), 90.0 + 110.0 * f64::from(i % 3)),
+                    radius_m: 45.0,
+                },
+                inclusion: false,
+                alt_band_rel_m: (i % 2 == 0).then_some((0.0, 40.0)),
+                label: format!("zone {i}"),
+            })
+            .collect();
+        let lat = Lattice::new(win, cfg.cell_m, cfg.level_m, cfg.margin_m, zones);
+        let table = MoveTable::new(&cfg, Limits::for_leg(&cfg, cfg.straight_max_mps));
+        let free: Vec<(usize, usize)> = (0..win.ncells())
+            .flat_map(|c| (0..win.nlev).map(move |l| (c, l)))
+            .filter(|&(c, l)| !lat.is_blocked(c, l))
+            .collect();
+        let mut plain = Searcher::new(&lat, queue_span(&table));
+        let mut tracking =
+            Searcher { always_track: true, ..Searcher::new(&lat, queue_span(&table)) };
+        let mut compared = 0;
+        for k in 0..40 {
+            let (s, g) = (free[(k * 7919) % free.len()], free[(k * 104_729 + 17) % free.len()]);
+            let q = LegQuery {
+                start: State { cell: s.0, lev: s.1, heading: k % HEADINGS },
+                start_iv: Interval::new(0.0, 0.0),
+                goal: g,
+                goal_heading: None,
+                target: Some(Interval::new(0.0, 0.0)),
+                table: table.clone(),
+                heuristic: Heuristic::Dodecagonal,
+                speed_alg: SpeedAlgorithm::Exact,
+                budget: u32::MAX,
+            };
+            let a = plain.search(&lat, &q);
+            assert_eq!(a, tracking.search(&lat, &q), "query {k}");
+            compared += usize::from(a.is_ok_and(|p| p.states.len() > 10));
+        }
+        assert!(compared > 20, "only {compared} long paths compared");
+    }
 }
