@@ -1,24 +1,23 @@
 //! Per-state search memory, reused across legs without clearing, indexed by the dense state
-//! id (`block · 16 + heading`, see `search::State::id`). A block (the 12 heading states of one
-//! anchor cell and level, 16 slots) is two aligned 64-byte cache lines, 128-byte aligned so
-//! the adjacent-line prefetcher fetches them together:
+//! id (`block · 16 + heading`, see `search::State::id`; a block holds the 12 heading states of
+//! one anchor cell and level):
 //!
-//! * the **hot** line, one `u32` per slot: bit 31 is the closed flag, bit 30 the relabelled
-//!   flag (the label changed at equal g after the state was queued, so a label carried in its
-//!   queue entry is stale), bits 0–29 hold `base + g` for states touched in the current leg.
-//!   `base` grows by more than the largest g of each leg, so any older value is below it and
-//!   reads as "untouched": this generation counter replaces clearing. The g values of all
-//!   same-level successors of a state, which share one anchor block, are read with one miss.
-//!   Slots 12–14 hold the 12 parent move codes, a byte each.
-//! * the **meta** line, one `u32` per slot: the handle of the state's queue entry (so an
-//!   equal-g relabel can update the label the entry carries).
+//! * the **hot** array, one aligned 64-byte line per block, one `u32` per heading: bit 31 is
+//!   the closed flag, bit 30 the relabelled flag (the label changed at equal g after the state
+//!   was queued and the queue entry could not be updated), bits 0–29 hold `base + g` for states
+//!   touched in the current leg. `base` grows by more than the largest g of each leg, so any
+//!   older value is below it and reads as "untouched": this generation counter replaces
+//!   clearing. The g values of all same-level successors of a state, which share one anchor
+//!   block, are read with one miss. Words 12–14 hold the 12 parent move codes, a byte each.
+//! * the **entry** array, 12 `u32` per block: the handle of each state's queue entry, so an
+//!   equal-g relabel can update the label the entry carries.
+//! * the **interval** array, 12 `u64` per block: the squared speed intervals (f32 bits), used
+//!   only by legs whose queue entries do not carry the labels ([`NodeStore::begin_leg`] with
+//!   `track`). In the deep search the entry carries a label's maximum (its minimum is 0), and
+//!   the path's intervals are replayed from its moves.
 //!
-//! The speed intervals (squared, f32 bits) are in a separate array that a leg uses only when
-//! its queue entries do not carry the labels ([`NodeStore::begin_leg`] with `track`): in the
-//! deep search the entry carries a label's maximum (its minimum is 0), and the path's
-//! intervals are replayed from its moves.
-//!
-//! All arrays are allocated zeroed, so pages the search never touches are never mapped.
+//! All arrays are allocated zeroed, so pages the search never touches are never mapped: a
+//! deep leg touches 112 bytes per block it reaches, a tracking leg 208.
 
 use super::moves::Sq;
 
@@ -31,20 +30,31 @@ const BASE_LIMIT: u32 = 1 << 30;
 const BASE_RESET: u32 = 1 << 29;
 /// Slots per block in the id space (12 headings rounded up to a power of two).
 pub const SLOTS: u32 = 16;
-/// Words per 64-byte cache line (one line of hot words per block).
+/// Words per 64-byte cache line: the hot words of one block.
 pub const LINE_SLOTS: usize = 64 / 4;
-/// Words per block: the hot line and the meta line.
-const BLOCK_WORDS: usize = 2 * LINE_SLOTS;
+
+/// Heading states per block.
+const HEADINGS: usize = 12;
+
+/// Index of `id` (a heading slot, 0–11) in the entry and interval arrays: 12 per block, no
+/// gaps.
+#[inline]
+fn sq_ix(id: u32) -> usize {
+    (id >> 4) as usize * HEADINGS + (id & 15) as usize
+}
 
 /// The node arrays.
 #[derive(Debug)]
 pub struct NodeStore {
-    /// The blocks, [`BLOCK_WORDS`] words each, block 0 at `words[start]`.
+    /// The hot lines, block 0 at `words[start]`.
     words: Vec<u32>,
-    /// Index of block 0 in `words` (aligns blocks to 128 bytes).
+    /// Index of block 0 in `words` (aligns blocks to cache lines).
     start: usize,
-    /// Squared intervals by id ([`Sq::to_word`]), used by tracking legs only.
+    /// Squared intervals ([`Sq::to_word`]), 12 per block (see [`sq_ix`]), used by tracking
+    /// legs only.
     sqs: Vec<u64>,
+    /// Queue-entry handles, 12 per block (see [`sq_ix`]).
+    entries: Vec<u32>,
     track: bool,
     base: u32,
     max_g: u32,
@@ -53,11 +63,13 @@ pub struct NodeStore {
 impl NodeStore {
     /// Arrays for ids `0..n` (`n` a multiple of [`SLOTS`]).
     pub fn new(n: usize) -> Self {
-        let words = vec![0u32; n / SLOTS as usize * BLOCK_WORDS + BLOCK_WORDS];
+        let words = vec![0u32; n / SLOTS as usize * LINE_SLOTS + LINE_SLOTS];
         // Pointer-to-integer cast only to find the alignment; nothing is dereferenced.
-        let misalign = (words.as_ptr() as usize / 4) % BLOCK_WORDS;
-        let start = (BLOCK_WORDS - misalign) % BLOCK_WORDS;
-        NodeStore { words, start, sqs: vec![0; n], track: true, base: 1, max_g: 0 }
+        let misalign = (words.as_ptr() as usize / 4) % LINE_SLOTS;
+        let start = (LINE_SLOTS - misalign) % LINE_SLOTS;
+        let sqs = vec![0; n / SLOTS as usize * HEADINGS];
+        let entries = vec![0; n / SLOTS as usize * HEADINGS];
+        NodeStore { words, start, sqs, entries, track: true, base: 1, max_g: 0 }
     }
 
     /// Starts a new leg: every state becomes untouched. With `track`, the leg stores every
@@ -80,10 +92,10 @@ impl NodeStore {
         self.track
     }
 
-    /// Index of the hot word of `id` (its meta word is [`LINE_SLOTS`] further).
+    /// Index of the hot word of `id` (a block's 16 slots are one line).
     #[inline]
     fn ix(&self, id: u32) -> usize {
-        self.start + (id >> 4) as usize * BLOCK_WORDS + (id & 15) as usize
+        self.start + id as usize
     }
 
     /// The g of `id` if touched in this leg.
@@ -139,7 +151,7 @@ impl NodeStore {
     /// The queue-entry handle stored for `id`.
     #[inline]
     pub fn entry(&self, id: u32) -> u32 {
-        self.words[self.ix(id) + LINE_SLOTS]
+        self.entries[sq_ix(id)]
     }
 
     /// Index of the word holding the move code of `id` (a heading slot, 0–11), and the
@@ -171,7 +183,7 @@ impl NodeStore {
     pub fn set(&mut self, id: u32, g: u32, mv: u8, sq: Sq, entry: u32) {
         let i = self.ix(id);
         self.words[i] = self.base + g.min(BASE_LIMIT - 1 - self.base);
-        self.words[i + LINE_SLOTS] = entry;
+        self.entries[sq_ix(id)] = entry;
         let (m, shift) = self.mv_ix(id);
         let w = &mut self.words[m];
         *w = (*w & !(0xFF << shift)) | (u32::from(mv) << shift);
@@ -205,13 +217,13 @@ impl NodeStore {
     #[inline]
     pub fn sq(&self, id: u32) -> Sq {
         debug_assert!(self.track, "intervals are stored in tracking legs only");
-        Sq::from_word(self.sqs.get(id as usize).copied().unwrap_or(0))
+        Sq::from_word(self.sqs.get(sq_ix(id)).copied().unwrap_or(0))
     }
 
     /// Overwrites the interval of `id` (tracking legs; Algorithm 2).
     #[inline]
     pub fn set_sq(&mut self, id: u32, sq: Sq) {
-        if let Some(w) = self.sqs.get_mut(id as usize) {
+        if let Some(w) = self.sqs.get_mut(sq_ix(id)) {
             *w = sq.to_word();
         }
     }
