@@ -2,12 +2,12 @@
 //!
 //! State ids are dense, with a cell's levels adjacent:
 //! `id = ((anchor · nlev) + level) · 16 + heading`, where the anchor is the cell the state's
-//! final Straight started from (see [`State::id`]); the per-state memory is a [`NodeStore`] of flat arrays reused across legs. The open list is a
-//! [`BucketQueue`] ordered by `(f, g, id)` ([`HeapQueue`] for the inconsistent heuristic).
-//! An expansion (`expand.rs`) loads the g values of all its
-//! successors first (one cache line for the same-level ones, one per Pitch) so the cache misses
-//! overlap, then relaxes the legal ones, computing a successor's interval only when its g
-//! would improve or tie the stored one.
+//! final Straight started from (see [`State::id`]); the per-state memory is a [`NodeStore`] of
+//! flat arrays reused across legs. The open list is a [`BucketQueue`] ordered by `(f, g, id)`
+//! ([`HeapQueue`] for the inconsistent heuristic). An expansion (`expand.rs`) loads the g values
+//! of all its successors first (one cache line for the same-level ones, one per Pitch) so the
+//! cache misses overlap, then relaxes the legal ones, computing a successor's interval only
+//! when its g would improve or tie the stored one.
 //!
 //! With [`SpeedAlgorithm::Exact`] a node's interval is its forward reachable set (Algorithm 1),
 //! never changed afterwards, so branches cannot leak into each other; the exact backward pass
