@@ -19,6 +19,7 @@
 //! All arrays are allocated zeroed, so pages the search never touches are never mapped: a
 //! deep leg touches 112 bytes per block it reaches, a tracking leg 208.
 
+use super::hex::HEADINGS;
 use super::moves::Sq;
 
 const CLOSED: u32 = 1 << 31;
@@ -32,9 +33,6 @@ const BASE_RESET: u32 = 1 << 29;
 pub const SLOTS: u32 = 16;
 /// Words per 64-byte cache line: the hot words of one block.
 pub const LINE_SLOTS: usize = 64 / 4;
-
-/// Heading states per block.
-const HEADINGS: usize = 12;
 
 /// Index of `id` (a heading slot, 0–11) in the entry and interval arrays: 12 per block, no
 /// gaps.
