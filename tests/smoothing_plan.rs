@@ -110,10 +110,16 @@ fn trajectory_never_enters_a_rectangular_zone_hugged_by_the_path() {
         (min_zone_clearance_m(&plan_ne, &zones) - c).abs() < 1e-9,
         "test plan must hug the zone"
     );
+    assert_both_airframes_stay_clear(&path, &zones);
+}
+
+/// Smooths `path` with both airframes: every plan point is passed and no trajectory sample
+/// enters a zone.
+fn assert_both_airframes_stay_clear(path: &RefPath, zones: &[Vec<(f64, f64)>]) {
     for (name, af) in [("skeldar", Airframe::default()), ("small", Airframe::small_5kg())] {
-        let r = smooth(&path, &af, &Gains::default(), STEP_S).expect("smooth");
-        assert_passes_every_point(name, &path, &r);
-        let clearance = min_zone_clearance_m(&traj_ne(&r), &zones);
+        let r = smooth(path, &af, &Gains::default(), STEP_S).expect("smooth");
+        assert_passes_every_point(name, path, &r);
+        let clearance = min_zone_clearance_m(&traj_ne(&r), zones);
         assert!(
             clearance > 0.0,
             "{name}: trajectory entered the zone (clearance {clearance:.2} m)"
@@ -142,15 +148,7 @@ fn trajectory_never_enters_a_circular_zone_hugged_by_the_path() {
         path.points().iter().map(|p| (p.pos_ned_m.x, p.pos_ned_m.y)).collect();
     let plan_clear = min_zone_clearance_m(&plan_ne, &zones);
     assert!(plan_clear < PLANNER_CLEARANCE_M + 0.5, "test plan must hug the zone ({plan_clear} m)");
-    for (name, af) in [("skeldar", Airframe::default()), ("small", Airframe::small_5kg())] {
-        let r = smooth(&path, &af, &Gains::default(), STEP_S).expect("smooth");
-        assert_passes_every_point(name, &path, &r);
-        let clearance = min_zone_clearance_m(&traj_ne(&r), &zones);
-        assert!(
-            clearance > 0.0,
-            "{name}: trajectory entered the zone (clearance {clearance:.2} m)"
-        );
-    }
+    assert_both_airframes_stay_clear(&path, &zones);
 }
 
 #[test]
