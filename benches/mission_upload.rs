@@ -1,10 +1,12 @@
 //! A 500-item mission upload through the sans-IO mission service (COUNT, 500 × REQUEST_INT /
-//! MISSION_ITEM_INT, whole-list validation, store replace, ACK): time per complete upload.
+//! MISSION_ITEM_INT, whole-list validation, the owner's commit, ACK): time per complete upload.
 use criterion::{Criterion, criterion_group, criterion_main};
-use hexpilot::mission::item::{MissionItem, MissionKind};
+use hexpilot::mission::item::MissionKind;
 use hexpilot::mission::store::MissionStore;
 use hexpilot::protocol::MavId;
-use hexpilot::protocol::mission_protocol::{MissionService, Refusal};
+use hexpilot::protocol::mission_protocol::{
+    MissionChange, MissionEvent, MissionOutput, MissionService,
+};
 use hexpilot::time::{SimDuration, SimTime};
 use mavlink::dialects::common::*;
 use std::hint::black_box;
@@ -35,8 +37,18 @@ fn items() -> Vec<MavMessage> {
         .collect()
 }
 
-fn no_check(_: MissionKind, _: &[MissionItem]) -> Result<(), Refusal> {
-    Ok(())
+/// Commits what the service hands over, as the world does; returns the number of replies.
+fn commit_all(svc: &mut MissionService, store: &mut MissionStore, out: MissionOutput) -> usize {
+    let mut replies = out.replies.len();
+    for ev in out.events {
+        if let MissionEvent::Commit(MissionChange::Replace { kind, items }) = ev {
+            let verdict = store
+                .replace(kind, items)
+                .map_err(|e| hexpilot::protocol::mission_protocol::Refusal::from_validation(&e));
+            replies += svc.finish_commit(verdict).replies.len();
+        }
+    }
+    replies
 }
 
 fn bench(c: &mut Criterion) {
@@ -55,10 +67,12 @@ fn bench(c: &mut Criterion) {
         let mut store = MissionStore::new();
         let mut now = SimTime(0);
         b.iter(|| {
-            let mut replies = svc.handle(now, gcs, &count, &mut store, &no_check).replies.len();
+            let out = svc.handle(now, gcs, &count, &store);
+            let mut replies = commit_all(&mut svc, &mut store, out);
             for m in &msgs {
                 now += SimDuration::from_millis(1);
-                replies += svc.handle(now, gcs, m, &mut store, &no_check).replies.len();
+                let out = svc.handle(now, gcs, m, &store);
+                replies += commit_all(&mut svc, &mut store, out);
             }
             assert_eq!(store.count(MissionKind::Mission), N);
             black_box(replies)

@@ -15,6 +15,7 @@ pub mod flight;
 pub mod geo;
 pub mod guidance;
 pub mod link;
+pub mod mav;
 pub mod mission;
 pub mod mission_file;
 pub mod params;

@@ -5,8 +5,10 @@
 use hexpilot::mission::item::{MissionItem, MissionKind};
 use hexpilot::mission::store::MissionStore;
 use hexpilot::mission::validate::validate_list;
-use hexpilot::protocol::MavId;
-use hexpilot::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionService, Refusal};
+use hexpilot::protocol::mission_protocol::{
+    MissionChange, MissionEvent, MissionOutput, MissionService, Refusal,
+};
+use hexpilot::protocol::{MavId, Notice};
 use hexpilot::time::{SimDuration, SimTime};
 use mavlink::dialects::common::*;
 
@@ -19,14 +21,19 @@ const FEN: MavMissionType = MavMissionType::MAV_MISSION_TYPE_FENCE;
 const RAL: MavMissionType = MavMissionType::MAV_MISSION_TYPE_RALLY;
 const ALL: MavMissionType = MavMissionType::MAV_MISSION_TYPE_ALL;
 
+type Check = fn(MissionKind, &[MissionItem]) -> Result<(), Refusal>;
+
 fn no_check(_: MissionKind, _: &[MissionItem]) -> Result<(), Refusal> {
     Ok(())
 }
 
+/// The service plus an owner of the store that commits what the service hands it, as the
+/// vehicle's world does: `check`, then replace or clear, then `finish_commit`.
 struct Rig {
     svc: MissionService,
     store: MissionStore,
     now: SimTime,
+    check: Check,
 }
 
 impl Rig {
@@ -35,17 +42,73 @@ impl Rig {
             svc: MissionService::new(VEH, MAX_ITEMS),
             store: MissionStore::new(),
             now: SimTime(0),
+            check: no_check,
         }
     }
     fn send(&mut self, from: MavId, msg: MavMessage) -> MissionOutput {
-        self.svc.handle(self.now, from, &msg, &mut self.store, &no_check)
+        let out = self.svc.handle(self.now, from, &msg, &self.store);
+        self.own(out)
     }
     fn advance_ms(&mut self, ms: u64) {
         self.now += SimDuration::from_millis(ms);
     }
     fn poll(&mut self) -> MissionOutput {
-        self.svc.poll(self.now, &self.store)
+        let out = self.svc.poll(self.now);
+        self.own(out)
     }
+    /// Acts on the service's events as the owner of the store.
+    fn own(&mut self, mut out: MissionOutput) -> MissionOutput {
+        for ev in out.events.clone() {
+            match ev {
+                MissionEvent::Commit(change) => {
+                    let verdict = self.commit(change);
+                    out.append(self.svc.finish_commit(verdict));
+                }
+                MissionEvent::SetCurrent(seq) => {
+                    if !self.store.set_current(seq) {
+                        let text = format!("Set current {seq} refused");
+                        out.notices
+                            .push(Notice { severity: MavSeverity::MAV_SEVERITY_WARNING, text });
+                    }
+                }
+            }
+        }
+        out
+    }
+    fn commit(&mut self, change: MissionChange) -> Result<(), Refusal> {
+        match change {
+            MissionChange::Replace { kind, items } => {
+                (self.check)(kind, &items)?;
+                self.store.replace(kind, items).map_err(|e| Refusal::from_validation(&e))
+            }
+            MissionChange::Clear(kinds) => {
+                kinds.into_iter().for_each(|k| self.store.clear(k));
+                Ok(())
+            }
+        }
+    }
+}
+
+/// The kinds whose replacement the service handed to the owner.
+fn replaced(out: &MissionOutput) -> Vec<MissionKind> {
+    out.events
+        .iter()
+        .filter_map(|e| match e {
+            MissionEvent::Commit(MissionChange::Replace { kind, .. }) => Some(*kind),
+            _ => None,
+        })
+        .collect()
+}
+
+/// The kinds whose clearing the service handed to the owner.
+fn cleared(out: &MissionOutput) -> Vec<MissionKind> {
+    out.events
+        .iter()
+        .flat_map(|e| match e {
+            MissionEvent::Commit(MissionChange::Clear(kinds)) => kinds.clone(),
+            _ => vec![],
+        })
+        .collect()
 }
 
 // ---- message builders (every field explicit) ----
@@ -269,13 +332,7 @@ fn requests(out: &MissionOutput) -> Vec<(u16, bool, MavMissionType)> {
 }
 
 fn texts(out: &MissionOutput) -> Vec<String> {
-    out.replies
-        .iter()
-        .filter_map(|(_, m)| match m {
-            MavMessage::STATUSTEXT(d) => Some(d.text.to_str().unwrap_or("<utf8>").to_string()),
-            _ => None,
-        })
-        .collect()
+    out.notices.iter().map(|n| n.text.clone()).collect()
 }
 
 fn dests(out: &MissionOutput) -> Vec<MavId> {
@@ -322,10 +379,7 @@ fn clean_upload_and_download_with_int_items() {
     let items = mavsdk_mission();
     let out = upload(&mut rig, GCS, &items);
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_ACCEPTED, MIS)]);
-    assert_eq!(
-        out.events,
-        vec![MissionEvent::Replaced(MissionKind::Mission), MissionEvent::CurrentSet(0)]
-    );
+    assert_eq!(replaced(&out), vec![MissionKind::Mission]);
     stored_matches(&rig.store, MissionKind::Mission, &items);
     assert_eq!(rig.store.version(MissionKind::Mission), 1);
     assert!(!rig.svc.busy());
@@ -450,7 +504,7 @@ fn count_zero_clears() {
     upload(&mut rig, GCS, &waypoints(3, LAT));
     let out = rig.send(GCS, count(0, MIS));
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_ACCEPTED, MIS)]);
-    assert!(out.events.contains(&MissionEvent::Cleared(MissionKind::Mission)));
+    assert_eq!(cleared(&out), vec![MissionKind::Mission]);
     assert!(rig.store.items(MissionKind::Mission).is_empty());
     assert_eq!(rig.store.version(MissionKind::Mission), 2);
     assert!(!rig.svc.busy());
@@ -521,7 +575,7 @@ fn fence_upload_polygon_and_circle_echoes_fence_type() {
         }
     }
     assert_eq!(acks(&last), vec![(MavMissionResult::MAV_MISSION_ACCEPTED, FEN)]);
-    assert_eq!(last.events, vec![MissionEvent::Replaced(MissionKind::Fence)]);
+    assert_eq!(replaced(&last), vec![MissionKind::Fence]);
     let fence = rig.store.fence();
     assert_eq!(fence.zones.len(), 2);
     assert!(fence.return_point.is_some());
@@ -560,7 +614,7 @@ fn invalid_coordinates_are_refused_with_the_previous_mission_intact() {
     let out = upload(&mut rig, GCS, &bad);
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_INVALID_PARAM5_X, MIS)]);
     let t = texts(&out);
-    assert!(t.len() == 1 && t[0].contains("Item 2") && t[0].contains("91"), "{t:?}");
+    assert!(t.len() == 1 && t[0].to_lowercase().contains("item 2") && t[0].contains("91"), "{t:?}");
     assert!(out.events.is_empty());
     assert_eq!(snap(&rig.store), before);
     // Legacy NaN latitude: refused too, not stored as 0.
@@ -585,7 +639,7 @@ fn extra_check_refusal_keeps_the_previous_mission_and_says_why() {
     let mut rig = Rig::new();
     upload(&mut rig, GCS, &waypoints(2, LAT));
     let before = snap(&rig.store);
-    let check = |kind: MissionKind, items: &[MissionItem]| -> Result<(), Refusal> {
+    rig.check = |kind: MissionKind, items: &[MissionItem]| -> Result<(), Refusal> {
         match items.iter().find(|i| kind == MissionKind::Mission && i.x > LAT + 150) {
             Some(i) => Err(Refusal {
                 result: MavMissionResult::MAV_MISSION_DENIED,
@@ -595,21 +649,18 @@ fn extra_check_refusal_keeps_the_previous_mission_and_says_why() {
         }
     };
     let items = waypoints(3, LAT);
-    rig.svc.handle(rig.now, GCS, &count(3, MIS), &mut rig.store, &check);
+    rig.send(GCS, count(3, MIS));
     let mut out = MissionOutput::default();
     for it in &items {
-        out = rig.svc.handle(
-            rig.now,
-            GCS,
-            &MavMessage::MISSION_ITEM_INT(it.clone()),
-            &mut rig.store,
-            &check,
-        );
+        out = rig.send(GCS, MavMessage::MISSION_ITEM_INT(it.clone()));
     }
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_DENIED, MIS)]);
     assert_eq!(texts(&out), vec!["WP 2 is in no-fly zone 0; move it".to_string()]);
-    assert!(out.events.is_empty());
     assert_eq!(snap(&rig.store), before);
+    assert!(!rig.svc.busy(), "the refusal ends the transfer");
+    // The repeated last item gets the same refusal again (the client lost the ACK).
+    let again = rig.send(GCS, MavMessage::MISSION_ITEM_INT(items[2].clone()));
+    assert_eq!(acks(&again), vec![(MavMissionResult::MAV_MISSION_DENIED, MIS)]);
 }
 
 #[test]
@@ -617,14 +668,14 @@ fn set_current_in_and_out_of_range() {
     let mut rig = Rig::new();
     upload(&mut rig, GCS, &waypoints(4, LAT));
     let out = rig.send(GCS, set_current(2));
-    assert_eq!(out.events, vec![MissionEvent::CurrentSet(2)]);
+    assert_eq!(out.events, vec![MissionEvent::SetCurrent(2)]);
     assert_eq!(rig.store.current_seq(), 2);
     let out = rig.send(GCS, req_int(2, MIS));
     assert!(matches!(&out.replies[..], [(_, MavMessage::MISSION_ITEM_INT(i))] if i.current == 1));
     let out = rig.send(GCS, req_int(0, MIS));
     assert!(matches!(&out.replies[..], [(_, MavMessage::MISSION_ITEM_INT(i))] if i.current == 0));
     let out = rig.send(GCS, set_current(4));
-    assert!(out.events.is_empty());
+    assert_eq!(out.events, vec![MissionEvent::SetCurrent(4)], "the owner decides");
     assert_eq!(texts(&out).len(), 1);
     assert_eq!(rig.store.current_seq(), 2);
 }
@@ -642,8 +693,7 @@ fn clear_all_per_type_echoes_the_type() {
     upload(&mut rig, GCS, &fence_items());
     let out = rig.send(GCS, clear(ALL));
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_ACCEPTED, ALL)]);
-    assert!(out.events.contains(&MissionEvent::Cleared(MissionKind::Mission)));
-    assert!(out.events.contains(&MissionEvent::Cleared(MissionKind::Fence)));
+    assert_eq!(cleared(&out), vec![MissionKind::Mission, MissionKind::Fence]);
     assert_eq!(rig.store.count(MissionKind::Mission) + rig.store.count(MissionKind::Fence), 0);
     let out = rig.send(GCS, clear(MIS));
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_ACCEPTED, MIS)]);
@@ -669,7 +719,8 @@ fn second_peer_is_denied_while_a_transfer_runs() {
     rig.send(GCS, count(2, MIS));
     let out = rig.send(GCS2, count(3, MIS));
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_DENIED, MIS)]);
-    assert_eq!(dests(&out), vec![GCS2, GCS2]);
+    assert_eq!(dests(&out), vec![GCS2]);
+    assert_eq!(texts(&out).len(), 1, "the refusal says why");
     let out = rig.send(GCS2, req_list(FEN));
     assert_eq!(acks(&out), vec![(MavMissionResult::MAV_MISSION_DENIED, FEN)]);
     rig.send(GCS, MavMessage::MISSION_ITEM_INT(items[0].clone()));
@@ -895,8 +946,8 @@ mod random_sequences {
 
     fn check_lists(before: &MissionStore, after: &MissionStore, out: &MissionOutput) {
         for kind in [MissionKind::Mission, MissionKind::Fence] {
-            let replaced = out.events.contains(&MissionEvent::Replaced(kind));
-            let cleared = out.events.contains(&MissionEvent::Cleared(kind));
+            let replaced = replaced(out).contains(&kind);
+            let cleared = cleared(out).contains(&kind);
             let (b, a) = (before.items(kind), after.items(kind));
             if replaced {
                 assert!(!a.is_empty() && validate_list(kind, a).is_ok(), "{a:?}");
@@ -908,14 +959,13 @@ mod random_sequences {
                 assert_eq!(after.version(kind), before.version(kind));
             }
         }
+        for n in &out.notices {
+            assert!(!n.text.is_empty());
+        }
         for (to, m) in &out.replies {
-            if let MavMessage::STATUSTEXT(s) = m {
-                assert!(s.text.to_str().is_ok_and(|t| !t.is_empty()));
-            } else {
-                use mavlink::Message;
-                let tgt = (m.target_system_id(), m.target_component_id());
-                assert_eq!(tgt, (Some(to.system_id), Some(to.component_id)), "{m:?}");
-            }
+            use mavlink::Message;
+            let tgt = (m.target_system_id(), m.target_component_id());
+            assert_eq!(tgt, (Some(to.system_id), Some(to.component_id)), "{m:?}");
         }
     }
 

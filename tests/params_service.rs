@@ -73,13 +73,7 @@ fn errors(out: &ParamOutput) -> Vec<MavParamError> {
 }
 
 fn statustexts(out: &ParamOutput) -> Vec<String> {
-    out.replies
-        .iter()
-        .filter_map(|(_, m)| match m {
-            MavMessage::STATUSTEXT(d) => param_id_str(&d.text[..]).map(str::to_string),
-            _ => None,
-        })
-        .collect()
+    out.notices.iter().map(|n| n.text.clone()).collect()
 }
 
 fn name(d: &PARAM_VALUE_DATA) -> String {

@@ -1,10 +1,14 @@
 //! Mission, fence and rally transfer (upload, download, clear, set current), vehicle side,
-//! after PX4's `mavlink_mission.cpp` (spec: mavlink-clients.md §4.7; issue 2 §6).
+//! after PX4's `mavlink_mission.cpp` (behaviour documented in docs/protocol.md).
 //!
 //! A sans-IO state machine: [`MissionService::handle`] takes one received message with the
-//! simulated time and the sender's ids and returns the replies (each with its destination)
-//! and events; [`MissionService::poll`] drives retries and timeouts; nothing here touches a
-//! socket or a clock. The upload half lives in `mission_upload.rs`, message building in
+//! simulated time, the sender's ids and the stored lists (read only) and returns the replies
+//! (each with its destination), STATUSTEXT notices and events; [`MissionService::poll`]
+//! drives retries and timeouts; nothing here touches a socket or a clock, and nothing here
+//! writes the store. A complete upload (or a clear) comes out as [`MissionEvent::Commit`]: the
+//! owner checks it against the rest of the vehicle (the fence, home), commits it to the store
+//! and answers [`MissionService::finish_commit`] with the verdict, which yields the
+//! MISSION_ACK. The upload half lives in `mission_upload.rs`, message building in
 //! `mission_wire.rs`.
 //!
 //! Behaviour where a choice was needed (documented for docs/protocol.md):
@@ -22,11 +26,12 @@
 // pymavlink scripts and MAVSDK still use them (spec §4.1, §4.6).
 #![allow(deprecated)]
 
-use super::MavId;
 use super::mission_upload::{Completed, Upload};
-use super::mission_wire::{ack, count, from_int, from_legacy, item_reply, kind_of, statustext};
+use super::mission_wire::{ack, count, from_int, from_legacy, item_reply, kind_of};
+use super::{MavId, Notice};
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::store::MissionStore;
+use crate::mission::validate::ValidationError;
 use crate::time::{SimDuration, SimTime};
 use mavlink::Message;
 use mavlink::dialects::common::{MavMessage, MavMissionResult, MavMissionType, MavSeverity};
@@ -39,23 +44,41 @@ pub const PROTOCOL_TIMEOUT: SimDuration = SimDuration::from_secs(5);
 /// MAV_COMP_ID_MISSIONPLANNER: mission messages addressed to it are ours too.
 pub const COMP_ID_MISSIONPLANNER: u8 = 190;
 
-/// Something the runtime must act on after a message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MissionEvent {
-    /// The list of this kind was replaced by a complete, validated upload (persist, replan).
-    Replaced(MissionKind),
-    /// The list of this kind was cleared (persist, replan).
-    Cleared(MissionKind),
-    /// The current mission seq changed to this value (emit MISSION_CURRENT now).
-    CurrentSet(u16),
+/// A change to the stored lists that a transfer has asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissionChange {
+    /// Replace the list of `kind` with `items` (complete and valid as a list: seq, frames,
+    /// coordinates, fence vertex counts).
+    Replace {
+        /// The list written.
+        kind: MissionKind,
+        /// Its items, seq 0..n−1.
+        items: Vec<MissionItem>,
+    },
+    /// Clear these lists (MISSION_CLEAR_ALL, or MISSION_COUNT 0).
+    Clear(Vec<MissionKind>),
 }
 
-/// What one call produced: replies with their destination (the peer they answer) and events.
+/// Something the owner of the store must act on after a message.
+#[derive(Debug, Clone, PartialEq)]
+pub enum MissionEvent {
+    /// Check and commit this change, then call [`MissionService::finish_commit`] with the
+    /// verdict; the service holds the transfer (and its ACK) until then.
+    Commit(MissionChange),
+    /// MISSION_SET_CURRENT asked for this mission seq; the owner sets it (and emits
+    /// MISSION_CURRENT) or refuses it.
+    SetCurrent(u16),
+}
+
+/// What one call produced: replies with their destination (the peer they answer), STATUSTEXT
+/// notices and events, each in order.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MissionOutput {
     /// Messages to send, each with the peer it is addressed to.
     pub replies: Vec<(MavId, MavMessage)>,
-    /// Events for the runtime, in order.
+    /// STATUSTEXTs to send (after the replies).
+    pub notices: Vec<Notice>,
+    /// Events for the owner of the store, in order.
     pub events: Vec<MissionEvent>,
 }
 
@@ -64,26 +87,42 @@ impl MissionOutput {
         self.replies.push((to, msg));
     }
 
+    /// A WARNING STATUSTEXT.
+    pub(super) fn warn(&mut self, text: impl Into<String>) {
+        self.notices
+            .push(Notice { severity: MavSeverity::MAV_SEVERITY_WARNING, text: text.into() });
+    }
+
     /// A MISSION_ACK with `result` plus a WARNING STATUSTEXT saying why.
     pub(super) fn refuse(&mut self, to: MavId, r: MavMissionResult, t: MavMissionType, why: &str) {
         self.send(to, ack(to, r, t));
-        self.send(to, statustext(MavSeverity::MAV_SEVERITY_WARNING, why));
+        self.warn(why);
+    }
+
+    /// Appends another output (replies, notices and events keep their order).
+    pub fn append(&mut self, other: MissionOutput) {
+        self.replies.extend(other.replies);
+        self.notices.extend(other.notices);
+        self.events.extend(other.events);
     }
 }
 
-/// A refusal of a complete upload: the MISSION_ACK result and a STATUSTEXT line (≤ 50 chars:
-/// what failed, the value, what to do). Returned by the runtime's extra check.
+/// A refusal of a complete upload: the MISSION_ACK result and the STATUSTEXT line (what failed,
+/// the value, what to do).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Refusal {
     /// The MAV_MISSION_RESULT to ACK with (ACCEPTED is treated as DENIED).
     pub result: MavMissionResult,
-    /// The STATUSTEXT text (cut to 50 bytes).
+    /// The STATUSTEXT text.
     pub text: String,
 }
 
-/// The runtime's extra check on a complete, otherwise valid upload (e.g. a waypoint inside a
-/// no-flight zone); `Err` refuses it and leaves the stored list untouched.
-pub type ExtraCheck<'a> = &'a dyn Fn(MissionKind, &[MissionItem]) -> Result<(), Refusal>;
+impl Refusal {
+    /// The refusal for a list validation error, with its MAV_MISSION_RESULT.
+    pub fn from_validation(e: &ValidationError) -> Self {
+        Refusal { result: super::mission_upload::result_for(e.field()), text: e.to_string() }
+    }
+}
 
 #[derive(Debug, Clone, PartialEq)]
 pub(super) struct Download {
@@ -93,11 +132,22 @@ pub(super) struct Download {
     pub(super) last_heard: SimTime,
 }
 
+/// A complete change handed to the owner, waiting for its verdict (the ACK goes out then).
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Committing {
+    pub(super) partner: MavId,
+    /// The wire type to echo in the ACK.
+    pub(super) wire_type: MavMissionType,
+    /// For an upload: its kind and last seq (so a repeated last item is re-ACKed later).
+    pub(super) upload: Option<(MissionKind, u16)>,
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub(super) enum Transfer {
     Idle,
     Upload(Upload),
     Download(Download),
+    Committing(Committing),
 }
 
 impl Transfer {
@@ -107,6 +157,7 @@ impl Transfer {
             Transfer::Idle => None,
             Transfer::Upload(u) => Some(u.partner),
             Transfer::Download(d) => Some(d.partner),
+            Transfer::Committing(c) => Some(c.partner),
         }
     }
 }
@@ -139,16 +190,15 @@ impl MissionService {
         self.transfer != Transfer::Idle
     }
 
-    /// Handles one received message from `from` (the sender's header ids) at `now`. Messages
-    /// that are not mission messages for this vehicle produce nothing. `extra_check` is applied
-    /// to a complete, valid upload before it replaces the stored list.
+    /// Handles one received message from `from` (the sender's header ids) at `now`, reading
+    /// the stored lists from `store`. Messages that are not mission messages for this vehicle
+    /// produce nothing. A complete upload or a clear comes out as [`MissionEvent::Commit`].
     pub fn handle(
         &mut self,
         now: SimTime,
         from: MavId,
         msg: &MavMessage,
-        store: &mut MissionStore,
-        extra_check: ExtraCheck<'_>,
+        store: &MissionStore,
     ) -> MissionOutput {
         let mut out = MissionOutput::default();
         self.expire(now, &mut out);
@@ -159,16 +209,16 @@ impl MissionService {
         }
         let o = &mut out;
         match msg {
-            MavMessage::MISSION_COUNT(d) => self.on_count(now, from, d, store, o),
+            MavMessage::MISSION_COUNT(d) => self.on_count(now, from, d, o),
             MavMessage::MISSION_ITEM_INT(d) => {
                 let item = kind_of(d.mission_type).map(|k| from_int(d, k));
                 let received = (d.seq, d.mission_type, item);
-                self.on_item(now, from, received, true, store, extra_check, o);
+                self.on_item(now, from, received, true, o);
             }
             MavMessage::MISSION_ITEM(d) => {
                 let item = kind_of(d.mission_type).map(|k| from_legacy(d, k));
                 let received = (d.seq, d.mission_type, item);
-                self.on_item(now, from, received, false, store, extra_check, o);
+                self.on_item(now, from, received, false, o);
             }
             MavMessage::MISSION_REQUEST_INT(d) => {
                 self.on_request(now, from, d.seq, d.mission_type, true, store, o);
@@ -180,16 +230,58 @@ impl MissionService {
                 self.on_request_list(now, from, d.mission_type, store, o);
             }
             MavMessage::MISSION_ACK(d) => self.on_ack(now, from, d.mavtype, o),
-            MavMessage::MISSION_CLEAR_ALL(d) => self.on_clear(from, d.mission_type, store, o),
-            MavMessage::MISSION_SET_CURRENT(d) => on_set_current(from, d.seq, store, o),
+            MavMessage::MISSION_CLEAR_ALL(d) => self.on_clear(from, d.mission_type, o),
+            MavMessage::MISSION_SET_CURRENT(d) => o.events.push(MissionEvent::SetCurrent(d.seq)),
             _ => {}
         }
         out
     }
 
+    /// The owner's verdict on the change of the last [`MissionEvent::Commit`]: `Ok` once it is
+    /// committed to the store, or the refusal (the store must then be as it was). Yields the
+    /// MISSION_ACK (and the refusal's STATUSTEXT). Without a change waiting, nothing.
+    pub fn finish_commit(&mut self, verdict: Result<(), Refusal>) -> MissionOutput {
+        let mut out = MissionOutput::default();
+        let Transfer::Committing(c) = std::mem::replace(&mut self.transfer, Transfer::Idle) else {
+            return out;
+        };
+        let (to, t) = (c.partner, c.wire_type);
+        let result = match verdict {
+            Ok(()) => {
+                out.send(to, ack(to, MavMissionResult::MAV_MISSION_ACCEPTED, t));
+                MavMissionResult::MAV_MISSION_ACCEPTED
+            }
+            Err(r) => {
+                let result = match r.result {
+                    MavMissionResult::MAV_MISSION_ACCEPTED => MavMissionResult::MAV_MISSION_DENIED,
+                    other => other,
+                };
+                out.refuse(to, result, t, &r.text);
+                result
+            }
+        };
+        self.completed =
+            c.upload.map(|(kind, last_seq)| Completed::new(to, kind, last_seq, result));
+        out
+    }
+
+    /// Hands a complete change to the owner and waits for its verdict.
+    pub(super) fn commit(
+        &mut self,
+        partner: MavId,
+        wire_type: MavMissionType,
+        upload: Option<(MissionKind, u16)>,
+        change: MissionChange,
+        out: &mut MissionOutput,
+    ) {
+        self.completed = None;
+        self.transfer = Transfer::Committing(Committing { partner, wire_type, upload });
+        out.events.push(MissionEvent::Commit(change));
+    }
+
     /// Drives retries (re-request after [`RETRY_TIMEOUT`]) and timeouts (abandon after
     /// [`PROTOCOL_TIMEOUT`]). Call at or after [`MissionService::next_deadline`].
-    pub fn poll(&mut self, now: SimTime, _store: &MissionStore) -> MissionOutput {
+    pub fn poll(&mut self, now: SimTime) -> MissionOutput {
         let mut out = MissionOutput::default();
         self.expire(now, &mut out);
         if let Transfer::Upload(u) = &mut self.transfer
@@ -204,7 +296,7 @@ impl MissionService {
     /// When [`MissionService::poll`] next has something to do; `None` when idle.
     pub fn next_deadline(&self) -> Option<SimTime> {
         match &self.transfer {
-            Transfer::Idle => None,
+            Transfer::Idle | Transfer::Committing(_) => None,
             Transfer::Upload(u) => {
                 Some((u.last_request_at + RETRY_TIMEOUT).min(u.last_heard + PROTOCOL_TIMEOUT))
             }
@@ -338,13 +430,7 @@ impl MissionService {
         }
     }
 
-    fn on_clear(
-        &mut self,
-        from: MavId,
-        t: MavMissionType,
-        store: &mut MissionStore,
-        out: &mut MissionOutput,
-    ) {
+    fn on_clear(&mut self, from: MavId, t: MavMissionType, out: &mut MissionOutput) {
         if self.deny_if_busy(from, t, out) {
             return;
         }
@@ -353,26 +439,22 @@ impl MissionService {
             Some(k) => vec![k],
             None => vec![MissionKind::Mission, MissionKind::Fence],
         };
-        for k in kinds {
-            store.clear(k);
-            out.events.push(MissionEvent::Cleared(k));
-            if k == MissionKind::Mission {
-                out.events.push(MissionEvent::CurrentSet(0));
-            }
-        }
-        self.completed = None;
-        out.send(from, ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, t));
+        self.clear_lists(from, t, kinds, out);
     }
-}
 
-fn on_set_current(from: MavId, seq: u16, store: &mut MissionStore, out: &mut MissionOutput) {
-    if store.set_current(seq) {
-        out.events.push(MissionEvent::CurrentSet(seq));
-    } else {
-        let why = format!(
-            "Set current {seq} invalid: {} items; pick one",
-            store.count(MissionKind::Mission)
-        );
-        out.send(from, statustext(MavSeverity::MAV_SEVERITY_WARNING, &why));
+    /// Asks the owner to clear `kinds` (nothing to clear: ACCEPTED at once, as PX4 does for
+    /// rally points it does not store).
+    pub(super) fn clear_lists(
+        &mut self,
+        from: MavId,
+        t: MavMissionType,
+        kinds: Vec<MissionKind>,
+        out: &mut MissionOutput,
+    ) {
+        if kinds.is_empty() {
+            self.completed = None;
+            return out.send(from, ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, t));
+        }
+        self.commit(from, t, None, MissionChange::Clear(kinds), out);
     }
 }

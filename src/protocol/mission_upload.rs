@@ -1,15 +1,12 @@
 //! The upload half of the mission service (the ground station writes a list to the vehicle):
-//! MISSION_COUNT → MISSION_REQUEST_INT(0..n−1) → items → whole-list validation → the
-//! runtime's extra check → replace the stored list → MISSION_ACK. Uploads are atomic: items
-//! collect here and reach the store only when the complete list is accepted.
+//! MISSION_COUNT → MISSION_REQUEST_INT(0..n−1) → items → whole-list validation → a
+//! [`MissionEvent::Commit`] for the owner of the store → its verdict → MISSION_ACK. Uploads
+//! are atomic: items collect here and reach the owner only as a complete, valid list.
 
 use super::MavId;
-use super::mission_protocol::{
-    ExtraCheck, MissionEvent, MissionOutput, MissionService, Refusal, Transfer,
-};
+use super::mission_protocol::{MissionChange, MissionOutput, MissionService, Refusal, Transfer};
 use super::mission_wire::{ack, kind_of, request, wire_type};
 use crate::mission::item::{MissionItem, MissionKind};
-use crate::mission::store::MissionStore;
 use crate::mission::validate::{Field, validate_list};
 use crate::time::SimTime;
 use mavlink::dialects::common::{MISSION_COUNT_DATA, MavMessage, MavMissionResult, MavMissionType};
@@ -59,11 +56,22 @@ pub(super) struct Completed {
     result: MavMissionResult,
 }
 
+impl Completed {
+    pub(super) fn new(
+        partner: MavId,
+        kind: MissionKind,
+        last_seq: u16,
+        r: MavMissionResult,
+    ) -> Self {
+        Completed { partner, kind, last_seq, result: r }
+    }
+}
+
 /// A received item: (seq, wire mission type, the converted item if the type is a list kind).
 pub(super) type Received = (u16, MavMissionType, Option<MissionItem>);
 
 /// The MAV_MISSION_RESULT for a validation problem.
-fn result_for(field: Field) -> MavMissionResult {
+pub(super) fn result_for(field: Field) -> MavMissionResult {
     match field {
         Field::Sequence => MavMissionResult::MAV_MISSION_INVALID_SEQUENCE,
         Field::Frame => MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
@@ -75,24 +83,6 @@ fn result_for(field: Field) -> MavMissionResult {
     }
 }
 
-/// MISSION_COUNT 0: clear the list and ACK ACCEPTED (PX4).
-fn clear_by_count(
-    from: MavId,
-    kind: MissionKind,
-    t: MavMissionType,
-    store: &mut MissionStore,
-    out: &mut MissionOutput,
-) {
-    store.clear(kind);
-    if kind != MissionKind::Rally {
-        out.events.push(MissionEvent::Cleared(kind));
-    }
-    if kind == MissionKind::Mission {
-        out.events.push(MissionEvent::CurrentSet(0));
-    }
-    out.send(from, ack(from, MavMissionResult::MAV_MISSION_ACCEPTED, t));
-}
-
 impl MissionService {
     /// MISSION_COUNT: start (or restart) an upload, clear on count 0, refuse rally and
     /// oversize lists.
@@ -101,7 +91,6 @@ impl MissionService {
         now: SimTime,
         from: MavId,
         d: &MISSION_COUNT_DATA,
-        store: &mut MissionStore,
         out: &mut MissionOutput,
     ) {
         let t = d.mission_type;
@@ -122,7 +111,9 @@ impl MissionService {
         }
         self.completed = None;
         if d.count == 0 {
-            return clear_by_count(from, kind, t, store, out);
+            // MISSION_COUNT 0 clears the list (PX4); rally points are not stored.
+            let kinds = if kind == MissionKind::Rally { vec![] } else { vec![kind] };
+            return self.clear_lists(from, t, kinds, out);
         }
         if kind == MissionKind::Rally {
             let why = "Rally points are not supported; upload refused";
@@ -146,15 +137,12 @@ impl MissionService {
     }
 
     /// MISSION_ITEM_INT (`int_mode` true) or legacy MISSION_ITEM.
-    #[allow(clippy::too_many_arguments)]
     pub(super) fn on_item(
         &mut self,
         now: SimTime,
         from: MavId,
         (seq, t, item): Received,
         int_mode: bool,
-        store: &mut MissionStore,
-        extra_check: ExtraCheck<'_>,
         out: &mut MissionOutput,
     ) {
         let Transfer::Upload(u) = &mut self.transfer else {
@@ -181,48 +169,21 @@ impl MissionService {
         }
         let done = std::mem::replace(&mut self.transfer, Transfer::Idle);
         if let Transfer::Upload(u) = done {
-            self.finish(u, store, extra_check, out);
+            self.finish(u, out);
         }
     }
 
-    /// Validates the complete list, applies the extra check, replaces the store and ACKs.
-    fn finish(
-        &mut self,
-        u: Upload,
-        store: &mut MissionStore,
-        extra_check: ExtraCheck<'_>,
-        out: &mut MissionOutput,
-    ) {
+    /// Validates the complete list and hands it to the owner (or refuses it at once).
+    fn finish(&mut self, u: Upload, out: &mut MissionOutput) {
         let (partner, kind, t) = (u.partner, u.kind, u.wire_type());
         let last_seq = u.count.saturating_sub(1);
-        let checked = match validate_list(kind, &u.items) {
-            Err(e) => Err(Refusal { result: result_for(e.field()), text: e.short() }),
-            Ok(()) => extra_check(kind, &u.items),
-        };
-        let outcome = checked.and_then(|()| {
-            store
-                .replace(kind, u.items)
-                .map_err(|e| Refusal { result: result_for(e.field()), text: e.short() })
-        });
-        let result = match outcome {
-            Ok(()) => {
-                out.events.push(MissionEvent::Replaced(kind));
-                if kind == MissionKind::Mission {
-                    out.events.push(MissionEvent::CurrentSet(store.current_seq()));
-                }
-                out.send(partner, ack(partner, MavMissionResult::MAV_MISSION_ACCEPTED, t));
-                MavMissionResult::MAV_MISSION_ACCEPTED
-            }
-            Err(r) => {
-                let result = match r.result {
-                    MavMissionResult::MAV_MISSION_ACCEPTED => MavMissionResult::MAV_MISSION_DENIED,
-                    other => other,
-                };
-                out.refuse(partner, result, t, &r.text);
-                result
-            }
-        };
-        self.completed = Some(Completed { partner, kind, last_seq, result });
+        if let Err(e) = validate_list(kind, &u.items) {
+            let r = Refusal::from_validation(&e);
+            self.completed = Some(Completed::new(partner, kind, last_seq, r.result));
+            return out.refuse(partner, r.result, t, &r.text);
+        }
+        let change = MissionChange::Replace { kind, items: u.items };
+        self.commit(partner, t, Some((kind, last_seq)), change, out);
     }
 
     /// The last item of a finished upload arriving again: the peer lost our ACK, send it again.

@@ -72,8 +72,6 @@ pub fn request(to: MavId, seq: u16, kind: MissionKind, int_mode: bool) -> MavMes
     }
 }
 
-pub use crate::telemetry::encode::statustext;
-
 /// The stored item for a received MISSION_ITEM_INT.
 pub fn from_int(d: &MISSION_ITEM_INT_DATA, kind: MissionKind) -> MissionItem {
     MissionItem {

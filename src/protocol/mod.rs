@@ -2,27 +2,21 @@
 //! out. Nothing here touches a socket or a clock.
 pub mod codec;
 pub mod command;
-pub mod convert;
 pub mod mission_protocol;
 pub mod mission_upload;
 pub mod mission_wire;
 pub mod param_protocol;
 
-/// A MAVLink identity: system and component id.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct MavId {
-    /// System id.
-    pub system_id: u8,
-    /// Component id.
-    pub component_id: u8,
-}
+pub use crate::mav::{MavId, units as convert};
 
-impl MavId {
-    /// Whether a message addressed to `(target_system, target_component)` is for `self`:
-    /// the system must match (0 = broadcast) and the component must be ours, 0 (pymavlink's
-    /// default) or broadcast. Mission messages additionally accept 190 (see the mission service).
-    pub fn is_addressed_by(&self, target_system: u8, target_component: u8) -> bool {
-        (target_system == self.system_id || target_system == 0)
-            && (target_component == self.component_id || target_component == 0)
-    }
+use mavlink::dialects::common::MavSeverity;
+
+/// A STATUSTEXT for the owner to send (it chunks long texts, numbers them and sends
+/// them to every link, so every ground station learns why a request was refused).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Notice {
+    /// MAV_SEVERITY.
+    pub severity: MavSeverity,
+    /// One readable line: what failed, the value, what to do.
+    pub text: String,
 }

@@ -1,7 +1,7 @@
 //! The MAVLink parameter service (sans-IO): PARAM_REQUEST_LIST / PARAM_REQUEST_READ /
 //! PARAM_SET in, PARAM_VALUE (plus PARAM_ERROR and STATUSTEXT on refusals) out.
 //!
-//! Rules (spec `mavlink-clients.md` §5, PX4 `mavlink_parameters.cpp`):
+//! Rules (after PX4's `mavlink_parameters.cpp`; documented in docs/protocol.md):
 //! - `param_count` is the store's constant length; `param_index` the stable name order.
 //! - Reads by index (`param_index >= 0`) ignore the name; reads by name use index −1. Replies
 //!   always carry the real index. An unknown name or index gets PARAM_ERROR DOES_NOT_EXIST.
@@ -23,7 +23,7 @@ use mavlink::dialects::common::{
     MavMessage, MavParamError, MavParamType, MavSeverity, PARAM_ERROR_DATA, PARAM_VALUE_DATA,
 };
 
-use super::MavId;
+use super::{MavId, Notice};
 use crate::params::{ParamError, ParamStore, ParamType, ParamValue, format_number};
 use crate::time::SimTime;
 
@@ -37,6 +37,8 @@ pub struct ParamOutput {
     pub replies: Vec<(MavId, MavMessage)>,
     /// Names whose stored value changed (persist them; re-read configs).
     pub changed: Vec<String>,
+    /// STATUSTEXTs to send (after the replies).
+    pub notices: Vec<Notice>,
 }
 
 /// The parameter service of one component.
@@ -109,7 +111,12 @@ fn param_error(to: MavId, name: &str, index: i16, error: MavParamError) -> MavMe
     })
 }
 
-pub use crate::telemetry::encode::statustext;
+impl ParamOutput {
+    fn warn(&mut self, text: impl Into<String>) {
+        self.notices
+            .push(Notice { severity: MavSeverity::MAV_SEVERITY_WARNING, text: text.into() });
+    }
+}
 
 /// The short STATUSTEXT line for a refused set (fits 50 bytes for 16-character names).
 fn refusal_text(store: &ParamStore, err: &ParamError) -> String {
@@ -251,7 +258,7 @@ fn set(
 ) {
     let Some(name) = param_id_str(id) else {
         let text = "Param set refused: name is not valid text";
-        out.replies.push((from, statustext(MavSeverity::MAV_SEVERITY_WARNING, text)));
+        out.warn(text);
         return;
     };
     if name.is_empty() || name == "_HASH_CHECK" {
@@ -262,7 +269,7 @@ fn set(
         tracing::debug!("PARAM_SET from {from:?} refused: {err}");
         out.replies.push((from, param_error(from, name, -1, missing())));
         let text = refusal_text(store, &err);
-        out.replies.push((from, statustext(MavSeverity::MAV_SEVERITY_WARNING, &text)));
+        out.warn(text);
         return;
     };
     let before = store.at(index).map(|(_, v)| v);
@@ -302,5 +309,5 @@ fn refuse(from: MavId, index: usize, err: &ParamError, store: &ParamStore, out: 
         out.replies.push((from, m));
     }
     let text = refusal_text(store, err);
-    out.replies.push((from, statustext(MavSeverity::MAV_SEVERITY_WARNING, &text)));
+    out.warn(text);
 }

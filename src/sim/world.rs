@@ -3,19 +3,22 @@
 //! nor touches a socket: both return [`Outbound`] messages for the runtime to send.
 
 use super::outbound::{Dest, LinkId, Outbound, Payload};
-use super::upload_check::UploadContext;
 use crate::flight::Flight;
 use crate::flight::config::FlightConfig;
 use crate::geo::{GeoPoint, LocalFrame};
-use crate::mission::item::{MissionItem, MissionKind};
+use crate::mav::statustext::statustext_chunks;
+use crate::mission::item::MissionKind;
 use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
 use crate::protocol::MavId;
+use crate::protocol::Notice;
 use crate::protocol::codec::Decoded;
 use crate::protocol::command::CommandRequest;
-use crate::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionService};
+use crate::protocol::mission_protocol::{
+    MissionChange, MissionEvent, MissionOutput, MissionService, Refusal,
+};
 use crate::protocol::param_protocol::ParamService;
-use crate::telemetry::encode::{self, statustext_chunks};
+use crate::telemetry::encode;
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
 use crate::time::SimTime;
 use crate::vehicle::VehicleState;
@@ -61,8 +64,6 @@ pub struct SimWorld {
     mission_svc: MissionService,
     /// The link the current mission transfer runs on (for retries).
     mission_link: LinkId,
-    /// What the upload check needs, kept apart from the store it guards.
-    upload_ctx: UploadContext,
     /// The flying vehicle.
     pub(super) flight: Flight,
     /// Flight settings from the parameters.
@@ -98,7 +99,6 @@ impl SimWorld {
             mission_svc: MissionService::new(cfg.own, max_items),
             missions: cfg.missions,
             mission_link: LinkId(0),
-            upload_ctx: UploadContext::new(cfg.home),
             flight: Flight::new(&fcfg),
             fcfg,
             frame: LocalFrame::new(cfg.home),
@@ -108,7 +108,6 @@ impl SimWorld {
             pending_takeoff_alt_m: None,
             statustext_id: std::cell::Cell::new(0),
         };
-        w.upload_ctx.refresh(&w.missions);
         w.sync_mission_state();
         w
     }
@@ -204,6 +203,7 @@ impl SimWorld {
             | MavMessage::PARAM_SET(_) => {
                 let r = self.param_svc.handle(now, from, msg, &mut self.params);
                 out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
+                self.say_all(r.notices, out);
                 self.dirty.params |= !r.changed.is_empty();
             }
             _ => self.handle_legacy(link, from, msg, now, out),
@@ -266,25 +266,35 @@ impl SimWorld {
         if !self.mission_svc.busy() {
             self.mission_link = link;
         }
-        let ctx = &self.upload_ctx;
-        let check =
-            |kind: MissionKind, items: &[MissionItem]| super::upload_check::check(ctx, kind, items);
-        let r = self.mission_svc.handle(now, from, msg, &mut self.missions, &check);
+        let r = self.mission_svc.handle(now, from, msg, &self.missions);
         self.apply_mission_output(r, out);
     }
 
     fn apply_mission_output(&mut self, r: MissionOutput, out: &mut Vec<Outbound>) {
-        let mut replan = false;
         let link = self.mission_link;
         out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
+        self.say_all(r.notices, out);
+        let mut replan = false;
         for ev in r.events {
             match ev {
-                MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
-                    self.dirty.missions = true;
-                    self.upload_ctx.refresh(&self.missions);
+                MissionEvent::Commit(change) => {
+                    let verdict = self.commit_mission_change(change);
+                    let committed = verdict.is_ok();
+                    let done = self.mission_svc.finish_commit(verdict);
+                    self.apply_mission_output(done, out);
+                    if !committed {
+                        continue;
+                    }
                     replan = true;
                 }
-                MissionEvent::CurrentSet(_) => {}
+                MissionEvent::SetCurrent(seq) => {
+                    if !self.missions.set_current(seq) {
+                        let n = self.missions.count(MissionKind::Mission);
+                        let why = format!("Set current {seq} refused: the mission has {n} items");
+                        self.say(MavSeverity::MAV_SEVERITY_WARNING, &why, out);
+                        continue;
+                    }
+                }
             }
             self.sync_mission_state();
             out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.state)));
@@ -292,6 +302,20 @@ impl SimWorld {
         if replan {
             self.replan_if_flying_mission(self.now, out);
         }
+    }
+
+    /// Checks a complete upload (or a clear) against the rest of the vehicle and commits it
+    /// to the store; a refusal leaves the store as it was.
+    fn commit_mission_change(&mut self, change: MissionChange) -> Result<(), Refusal> {
+        match change {
+            MissionChange::Replace { kind, items } => {
+                super::upload_check::check(self.state.home, &self.missions, kind, &items)?;
+                self.missions.replace(kind, items).map_err(|e| Refusal::from_validation(&e))?;
+            }
+            MissionChange::Clear(kinds) => kinds.into_iter().for_each(|k| self.missions.clear(k)),
+        }
+        self.dirty.missions = true;
+        Ok(())
     }
 
     /// Copies the store's mission size and current seq into the reported state.
@@ -315,7 +339,7 @@ impl SimWorld {
     /// Emits what is due at `self.now`: protocol retries and telemetry.
     pub(super) fn emit_due(&mut self, out: &mut Vec<Outbound>) {
         if self.mission_svc.next_deadline().is_some_and(|d| d <= self.now) {
-            let r = self.mission_svc.poll(self.now, &self.missions);
+            let r = self.mission_svc.poll(self.now);
             self.apply_mission_output(r, out);
         }
         for (i, sched) in self.links.iter_mut().enumerate() {
@@ -335,6 +359,13 @@ impl SimWorld {
             .filter_map(Scheduler::next_deadline)
             .chain(self.mission_svc.next_deadline())
             .min()
+    }
+
+    /// Queues the services' notices as STATUSTEXT to every link.
+    fn say_all(&self, notices: Vec<Notice>, out: &mut Vec<Outbound>) {
+        for n in notices {
+            self.say(n.severity, &n.text, out);
+        }
     }
 
     /// Queues a STATUSTEXT (chunked if longer than 50 bytes) to every link.

@@ -1,15 +1,17 @@
 //! `VehicleState` → MAVLink messages. Every field is set explicitly (the generated `Default`
-//! is not zero for flag fields). All unit conversions go through `protocol::convert`.
+//! is not zero for flag fields). All unit conversions go through `mav::units`.
 
 use super::scheduler::Stream;
-use crate::protocol::MavId;
-use crate::protocol::convert::{
+use crate::mav::MavId;
+use crate::mav::units::{
     a_to_ca, deg_to_e7, m_to_mm, mps_to_cmps_i16, mps_to_cmps_u16, rad_to_cdeg_heading,
     rad_to_deg_heading_i16, v_to_mv,
 };
 use crate::time::SimTime;
 use crate::vehicle::{LandedState, MissionState as VehMissionState, VehicleState};
 use mavlink::dialects::common::*;
+
+pub use crate::mav::statustext::{statustext, statustext_chunks};
 
 /// Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, pre-arm check
 /// (what MAVSDK's `health_all_ok` and `is_armable` need), plus battery.
@@ -295,50 +297,6 @@ pub fn protocol_version() -> MavMessage {
     })
 }
 
-/// A STATUSTEXT (text cut to 50 bytes at a character boundary).
-pub fn statustext(severity: MavSeverity, text: &str) -> MavMessage {
-    let mut end = text.len().min(50);
-    while !text.is_char_boundary(end) {
-        end -= 1;
-    }
-    MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-        severity,
-        text: text[..end].into(),
-        id: 0,
-        chunk_seq: 0,
-    })
-}
-
-/// A STATUSTEXT of any length as MAVLink 2 chunks: one message with `id` 0 if it fits in 50
-/// bytes, else chunks of up to 50 bytes (cut at character boundaries) sharing `id` (non-zero)
-/// with `chunk_seq` 0, 1, …, the last shorter than 50 bytes (an empty one if needed) so the
-/// receiver knows the text ended.
-pub fn statustext_chunks(severity: MavSeverity, text: &str, id: u16) -> Vec<MavMessage> {
-    if text.len() <= 50 {
-        return vec![statustext(severity, text)];
-    }
-    let id = id.max(1);
-    let mut out = Vec::new();
-    let mut rest = text;
-    loop {
-        let mut end = rest.len().min(50);
-        while !rest.is_char_boundary(end) {
-            end -= 1;
-        }
-        let (chunk, tail) = rest.split_at(end);
-        out.push(MavMessage::STATUSTEXT(STATUSTEXT_DATA {
-            severity,
-            text: chunk.into(),
-            id,
-            chunk_seq: out.len().min(255) as u8,
-        }));
-        rest = tail;
-        if chunk.len() < 50 || out.len() > 255 {
-            return out;
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -378,29 +336,5 @@ mod tests {
         assert_eq!(g.alt, 140_000);
         assert!((g.lat - 583_910_000).abs() < 100, "{}", g.lat);
         assert_eq!((g.vx, g.vy, g.vz), (100, -200, 50));
-    }
-
-    #[test]
-    fn long_statustext_is_chunked_and_terminated() {
-        let text = "x".repeat(100);
-        let chunks = statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, &text, 7);
-        assert_eq!(chunks.len(), 3, "two full chunks and an empty terminator");
-        let mut joined = String::new();
-        for (i, m) in chunks.iter().enumerate() {
-            let MavMessage::STATUSTEXT(s) = m else { panic!("not a statustext") };
-            assert_eq!((s.id, usize::from(s.chunk_seq)), (7, i));
-            joined.push_str(s.text.to_str().unwrap_or(""));
-        }
-        assert_eq!(joined, text);
-        assert_eq!(statustext_chunks(MavSeverity::MAV_SEVERITY_INFO, "short", 7).len(), 1);
-    }
-
-    #[test]
-    fn statustext_is_cut_at_fifty_bytes() {
-        let MavMessage::STATUSTEXT(s) = statustext(MavSeverity::MAV_SEVERITY_INFO, &"é".repeat(40))
-        else {
-            panic!("wrong message")
-        };
-        assert_eq!(s.text.to_str().map(str::len).unwrap_or(0), 50);
     }
 }
