@@ -4,11 +4,17 @@
 //! The generated parser refuses a COMMAND_LONG/COMMAND_INT whose command id is not in the
 //! dialect's `MavCmd` enum; those are decoded by hand into a [`CommandRequest`] so the vehicle
 //! can still answer UNSUPPORTED. Everything else that does not parse is counted and dropped.
+//!
+//! Signing sits between splitting and parsing: [`Frames`] yields each CRC-valid [`RawFrame`]
+//! (its exact bytes, wire version, incompat flags), the shell asks
+//! `protocol::signing::SigningState::verify` about it, and only accepted frames go through
+//! [`decode_frame`]. [`decode_datagram`] is the unsigned path (split + decode, no verdict).
 
 use super::MavId;
 use super::command::CommandRequest;
+use super::signing::{FrameError, SignTimestamp, SigningState};
 use mavlink::dialects::common::MavMessage;
-use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, Message};
+use mavlink::{MAVLinkMessageRaw, MAVLinkV2MessageRaw, MavHeader, MavlinkVersion, Message};
 
 /// MAVLink id of COMMAND_INT.
 const MSG_COMMAND_INT: u32 = 75;
@@ -49,23 +55,101 @@ pub struct DecodeStats {
 
 /// Decodes every frame in one datagram. Never panics, whatever the bytes.
 pub fn decode_datagram(bytes: &[u8], stats: &mut DecodeStats) -> Vec<Decoded> {
-    let mut reader = mavlink::MavlinkReader::new(bytes);
+    let mut frames = Frames::new(bytes);
     let mut out = Vec::new();
-    let mut any_frame = false;
-    while let Ok(raw) = reader.read_any_raw_message::<MavMessage>() {
-        any_frame = true;
-        match decode_raw(&raw) {
-            Some(d) => {
-                stats.frames += 1;
-                out.push(d);
-            }
-            None => stats.unparsable += 1,
+    for frame in frames.by_ref() {
+        if let Some(d) = decode_frame(&frame, stats) {
+            out.push(d);
         }
     }
-    if !any_frame {
-        stats.garbage_datagrams += 1;
-    }
+    frames.finish(stats);
     out
+}
+
+/// One CRC-valid frame split out of a datagram, not yet parsed.
+pub struct RawFrame {
+    raw: MAVLinkMessageRaw,
+}
+
+impl std::fmt::Debug for RawFrame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RawFrame").field("bytes", &self.bytes()).finish()
+    }
+}
+
+impl RawFrame {
+    /// The frame's exact bytes (STX to CRC, plus the 13-byte signature when signed): what
+    /// signing verifies.
+    pub fn bytes(&self) -> &[u8] {
+        match &self.raw {
+            MAVLinkMessageRaw::V1(r) => r.raw_bytes(),
+            MAVLinkMessageRaw::V2(r) => r.raw_bytes(),
+        }
+    }
+
+    /// MAVLink 1 or 2.
+    pub fn version(&self) -> MavlinkVersion {
+        self.raw.version()
+    }
+
+    /// Incompat flags (0 for MAVLink 1).
+    pub fn incompat_flags(&self) -> u8 {
+        match &self.raw {
+            MAVLinkMessageRaw::V1(_) => 0,
+            MAVLinkMessageRaw::V2(r) => r.incompatibility_flags(),
+        }
+    }
+
+    /// Whether the signed flag is set (the signature itself is not checked here).
+    pub fn is_signed(&self) -> bool {
+        self.incompat_flags() & super::signing::IFLAG_SIGNED != 0
+    }
+
+    /// The message id.
+    pub fn message_id(&self) -> u32 {
+        self.raw.message_id()
+    }
+}
+
+/// The CRC-valid frames of one datagram, in order. Call [`Frames::finish`] after the loop to
+/// count a datagram that held none.
+pub struct Frames<'a> {
+    reader: mavlink::MavlinkReader<&'a [u8]>,
+    seen: usize,
+}
+
+impl<'a> Frames<'a> {
+    /// Splits `datagram`.
+    pub fn new(datagram: &'a [u8]) -> Self {
+        Self { reader: mavlink::MavlinkReader::new(datagram), seen: 0 }
+    }
+
+    /// Counts the datagram as garbage in `stats` if it held no frame.
+    pub fn finish(self, stats: &mut DecodeStats) {
+        if self.seen == 0 {
+            stats.garbage_datagrams += 1;
+        }
+    }
+}
+
+impl Iterator for Frames<'_> {
+    type Item = RawFrame;
+
+    fn next(&mut self) -> Option<RawFrame> {
+        let raw = self.reader.read_any_raw_message::<MavMessage>().ok()?;
+        self.seen += 1;
+        Some(RawFrame { raw })
+    }
+}
+
+/// Parses one frame; counts it in `stats` as decoded or unparsable.
+pub fn decode_frame(frame: &RawFrame, stats: &mut DecodeStats) -> Option<Decoded> {
+    let d = decode_raw(&frame.raw);
+    match d {
+        Some(_) => stats.frames += 1,
+        None => stats.unparsable += 1,
+    }
+    d
 }
 
 fn decode_raw(raw: &MAVLinkMessageRaw) -> Option<Decoded> {
@@ -115,6 +199,24 @@ impl Encoder {
         raw.raw_bytes().to_vec()
     }
 
+    /// One MAVLink 2 frame holding `msg`, signed when `sign` is given.
+    pub fn encode_signed(&mut self, msg: &MavMessage, sign: Option<SignWith<'_>>) -> Vec<u8> {
+        let frame = self.encode(msg);
+        sign_or_keep(frame, sign)
+    }
+
+    /// [`Encoder::encode_command_ack`], signed when `sign` is given.
+    pub fn encode_command_ack_signed(
+        &mut self,
+        command: u16,
+        result: u8,
+        to: MavId,
+        sign: Option<SignWith<'_>>,
+    ) -> Vec<u8> {
+        let frame = self.encode_command_ack(command, result, to);
+        sign_or_keep(frame, sign)
+    }
+
     /// A COMMAND_ACK frame for a command id the dialect may not know (built by hand).
     pub fn encode_command_ack(&mut self, command: u16, result: u8, to: MavId) -> Vec<u8> {
         let header = self.next_header();
@@ -131,6 +233,32 @@ impl Encoder {
             payload.pop();
         }
         frame_v2(header, MSG_COMMAND_ACK, &payload, MavMessage::extra_crc(MSG_COMMAND_ACK))
+    }
+}
+
+/// How to sign one outgoing frame: the vehicle's signing state, the link's id, the wall clock.
+#[derive(Debug)]
+pub struct SignWith<'a> {
+    /// Key and own timestamp.
+    pub state: &'a mut SigningState,
+    /// The sending link's id (one per link).
+    pub link_id: u8,
+    /// The wall clock as a signing timestamp.
+    pub wall: SignTimestamp,
+}
+
+fn sign_or_keep(frame: Vec<u8>, sign: Option<SignWith<'_>>) -> Vec<u8> {
+    let Some(s) = sign else { return frame };
+    // The encoder only builds whole unsigned MAVLink 2 frames, so signing cannot fail. If it
+    // ever did, the frame goes out unsigned (a peer that enforces signing drops it; nothing the
+    // vehicle receives is affected) and the error is logged.
+    match s.state.sign(&frame, s.link_id, s.wall) {
+        Ok(signed) => signed,
+        Err(e) => {
+            let e: FrameError = e;
+            tracing::error!("cannot sign an outgoing frame, sending it unsigned: {e}");
+            frame
+        }
     }
 }
 

@@ -7,6 +7,7 @@ pub mod mission_protocol;
 pub mod mission_upload;
 pub mod mission_wire;
 pub mod param_protocol;
+pub mod signing;
 
 /// A MAVLink identity: system and component id.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
