@@ -111,6 +111,22 @@ impl StreamTable {
         self.capacity
     }
 
+    /// Every remembered stream with its last accepted timestamp, least recently accepted
+    /// first: what the shell persists so a restart does not forget the replay rule.
+    pub fn entries(&self) -> Vec<(StreamKey, SignTimestamp)> {
+        self.by_age.values().filter_map(|k| self.by_key.get(k).map(|e| (*k, e.last))).collect()
+    }
+
+    /// A table of `capacity` holding `entries` (as [`StreamTable::entries`] lists them; when
+    /// there are more than `capacity`, the first ones are forgotten).
+    pub fn restore(capacity: usize, entries: &[(StreamKey, SignTimestamp)]) -> Self {
+        let mut t = Self::with_capacity(capacity);
+        for (k, ts) in entries {
+            t.accept(*k, *ts);
+        }
+        t
+    }
+
     /// The last accepted timestamp of `stream`, if remembered.
     pub fn last(&self, stream: StreamKey) -> Option<SignTimestamp> {
         self.by_key.get(&stream).map(|e| e.last)

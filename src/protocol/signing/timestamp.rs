@@ -18,8 +18,8 @@ pub struct SignTimestamp(u64);
 
 impl SignTimestamp {
     /// The timestamp `units_10us` (saturated to 48 bits).
-    pub fn new(units_10us: u64) -> Self {
-        Self(units_10us.min(MAX_TIMESTAMP))
+    pub const fn new(units_10us: u64) -> Self {
+        Self(if units_10us > MAX_TIMESTAMP { MAX_TIMESTAMP } else { units_10us })
     }
 
     /// From microseconds since the Unix epoch; 0 before 2015.

@@ -94,6 +94,13 @@ impl Verdict {
         matches!(self, Verdict::Accept { .. })
     }
 
+    /// The signed stream, for signed frames.
+    pub fn stream(&self) -> Option<StreamKey> {
+        match self {
+            Verdict::Accept { stream, .. } | Verdict::Drop { stream, .. } => *stream,
+        }
+    }
+
     /// Whether it was accepted as authenticated.
     pub fn is_authenticated(&self) -> bool {
         matches!(self, Verdict::Accept { authenticated: true, .. })
@@ -141,6 +148,11 @@ impl SigningState {
             streams: StreamTable::with_capacity(stream_capacity),
             counters: SigningCounters::default(),
         }
+    }
+
+    /// Like [`SigningState::new`], with a replay table restored after a restart.
+    pub fn with_streams(key: SigningKey, own: OwnTimestamp, streams: StreamTable) -> Self {
+        Self { key, own, streams, counters: SigningCounters::default() }
     }
 
     /// Decides on one received frame (`frame`: its exact bytes, e.g. the codec's
