@@ -121,7 +121,10 @@ pub struct Frames<'a> {
 impl<'a> Frames<'a> {
     /// Splits `datagram`.
     pub fn new(datagram: &'a [u8]) -> Self {
-        Self { reader: mavlink::MavlinkReader::new(datagram), seen: 0 }
+        // A buffer the size of the datagram (at least one frame), not the reader's default
+        // 16 KiB, which would be allocated and zeroed for every datagram.
+        let reader = mavlink::MavlinkReader::with_capacity(datagram.len(), datagram);
+        Self { reader, seen: 0 }
     }
 
     /// Counts the datagram as garbage in `stats` if it held no frame.

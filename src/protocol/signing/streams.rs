@@ -86,10 +86,10 @@ impl StreamTable {
             e.last = e.last.max(timestamp);
             e.seq = seq;
         } else {
-            if self.by_key.len() >= self.capacity {
-                if let Some((_, oldest)) = self.by_age.pop_first() {
-                    self.by_key.remove(&oldest);
-                }
+            if self.by_key.len() >= self.capacity
+                && let Some((_, oldest)) = self.by_age.pop_first()
+            {
+                self.by_key.remove(&oldest);
             }
             self.by_key.insert(stream, Entry { last: timestamp, seq });
         }
