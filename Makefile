@@ -39,10 +39,28 @@ bench: build venv
 fmt:
 	$(CARGO) fmt --all
 
-lint:
+## Every check besides the tests; the one list (`.ci/run` runs `make -k lint`, then `make test`).
+LINTS := lint-fmt lint-clippy lint-core lint-doc lint-architecture
+.PHONY: $(LINTS)
+lint: $(LINTS)
+
+lint-fmt:
 	$(CARGO) fmt --all -- --check
+
+lint-clippy:
 	$(CARGO) clippy --all-targets -- -D warnings
+
+## The pure core builds without the runtime (tokio, sockets, command line).
+lint-core:
 	$(CARGO) check --lib --no-default-features
+
+lint-doc:
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --no-deps
+
+## No cycle between top-level modules, no clock/tokio/socket/HashMap in the core, and the
+## module graph in ARCHITECTURE.md up to date (also part of `cargo test`).
+lint-architecture:
+	$(CARGO) test --release --test architecture
 
 ## Exactly what CI runs.
 ci:
