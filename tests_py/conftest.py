@@ -5,7 +5,10 @@
   --state-dir and a --gcs-remote pointing at a pymavlink udpin socket (`vehicle.gcs`).
   At teardown every vehicle still running gets SIGTERM and must exit 0 without a panic.
 - `vehicle`: one such vehicle at speedup 1, already heartbeating.
-- `mavsdk_factory(url)` -> helpers.MavsdkClient, destroyed at teardown.
+- `mavsdk_factory(url)` -> hexpilot_test.MavsdkClient, destroyed at teardown.
+
+The support code (process, pymavlink, missions, MAVSDK, the AutopilotTester façade) is the
+`hexpilot_test` package beside this file.
 """
 
 from __future__ import annotations
@@ -17,23 +20,24 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-import helpers  # noqa: E402
+import hexpilot_test as ht  # noqa: E402
+from hexpilot_test import mavsdk_udpin_url  # noqa: E402
 
 
 @pytest.fixture
 def vehicle_factory(tmp_path):
-    made: list[tuple[helpers.Vehicle, helpers.InstanceLease]] = []
+    made: list[tuple[ht.Vehicle, ht.InstanceLease]] = []
 
-    def make(speedup: float = 1.0, extra_args=(), start: bool = True) -> helpers.Vehicle:
-        lease = helpers.InstanceLease()
+    def make(speedup: float = 1.0, extra_args=(), start: bool = True) -> ht.Vehicle:
+        lease = ht.InstanceLease()
         idx = len(made)
         state_dir = tmp_path / f"state{idx}"
         state_dir.mkdir()
-        v = helpers.Vehicle(
+        v = ht.Vehicle(
             instance=lease.n,
             state_dir=state_dir,
             log_dir=tmp_path,
-            gcs=helpers.gcs_udpin(),
+            gcs=ht.gcs_udpin(),
             speedup=speedup,
             extra_args=list(extra_args),
         )
@@ -59,17 +63,17 @@ def vehicle_factory(tmp_path):
 
 
 @pytest.fixture
-def vehicle(vehicle_factory) -> helpers.Vehicle:
+def vehicle(vehicle_factory) -> ht.Vehicle:
     return vehicle_factory()
 
 
 @pytest.fixture
 def mavsdk_factory():
-    clients: list[helpers.MavsdkClient] = []
-    helpers.quiet_mavsdk_logs()
+    clients: list[ht.MavsdkClient] = []
+    ht.quiet_mavsdk_logs()
 
-    def make(url: str) -> helpers.MavsdkClient:
-        c = helpers.MavsdkClient(url)
+    def make(url: str) -> ht.MavsdkClient:
+        c = ht.MavsdkClient(url)
         clients.append(c)
         return c
 
@@ -78,14 +82,6 @@ def mavsdk_factory():
         c.close()
 
 
-def mavsdk_udpin_url(v: helpers.Vehicle) -> str:
-    """MAVSDK binds the vehicle's API remote port; the vehicle sends first."""
-    return f"udpin://127.0.0.1:{v.api_remote_port}"
-
-
-def mavsdk_udpout_url(v: helpers.Vehicle) -> str:
-    """MAVSDK sends to the vehicle's bound API port; MAVSDK heartbeats first."""
-    return f"udpout://127.0.0.1:{v.api_bind_port}"
 
 
 @pytest.fixture
@@ -96,10 +92,10 @@ def drone(vehicle, mavsdk_factory):
 
 
 @pytest.fixture
-def flight_vehicle(vehicle_factory) -> helpers.Vehicle:
-    """For flying tests: a vehicle at --speedup helpers.FLIGHT_SPEEDUP (env
+def flight_vehicle(vehicle_factory) -> ht.Vehicle:
+    """For flying tests: a vehicle at --speedup hexpilot_test.FLIGHT_SPEEDUP (env
     HEXPILOT_TEST_SPEEDUP, default 20); scale simulated-time waits with vehicle.wall_s()."""
-    return vehicle_factory(speedup=helpers.FLIGHT_SPEEDUP)
+    return vehicle_factory(speedup=ht.FLIGHT_SPEEDUP)
 
 
 @pytest.fixture
@@ -109,5 +105,5 @@ def flight_drone(flight_vehicle, mavsdk_factory):
 
     system = mavsdk_factory(mavsdk_udpin_url(flight_vehicle)).first_autopilot(timeout_s=10.0)
     telemetry = Telemetry(system)
-    helpers.wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
+    ht.wait_until(telemetry.health_all_ok, 10.0, "MAVSDK health_all_ok")
     return system

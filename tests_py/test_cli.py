@@ -8,7 +8,7 @@ import time
 
 import pytest
 
-from helpers import check_clean_exit, drain, hexpilot_bin, iter_lines, wait_for
+from hexpilot_test import check_clean_exit, drain, hexpilot_bin, iter_lines, wait_for
 
 RUN_FLAGS = ["--instance", "--bind", "--gcs-remote", "--api-remote", "--home", "--params",
              "--state-dir", "--speedup", "--tlog"]
@@ -110,7 +110,7 @@ def test_signal_exits_zero(vehicle, sig):
 def test_home_flag_sets_home(vehicle_factory):
     lat, lon, alt = 46.5191, 6.5668, 402.0
     v = vehicle_factory(extra_args=["--home", f"{lat},{lon},{alt}"])
-    from helpers import home_of
+    from hexpilot_test import home_of
 
     hlat, hlon, halt = home_of(v)
     assert (hlat, hlon) == pytest.approx((lat, lon), abs=1e-6)

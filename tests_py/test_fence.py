@@ -3,7 +3,7 @@ mission_type FENCE (reference §4.4, §4.5, §4.7)."""
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     assert_items_equal,
     bounded,
     download_mission,
@@ -77,7 +77,7 @@ def test_inconsistent_polygon_refused(vehicle):
     """A polygon whose vertex count (p1) disagrees with its items is refused, not stored."""
     conn = vehicle.gcs
     lat0, lon0, _ = home_of(vehicle)
-    from helpers import Item
+    from hexpilot_test import Item
 
     pts = [offset_deg(lat0, lon0, n, e) for n, e in ((50, 50), (50, 90), (90, 90))]
     vertex = mavlink.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_EXCLUSION

@@ -6,7 +6,7 @@ ground."""
 import os
 import time
 
-from helpers import (
+from hexpilot_test import (
     BackgroundRecorder,
     Item,
     MISSION_STATE_ACTIVE,

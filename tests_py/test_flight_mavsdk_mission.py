@@ -11,22 +11,22 @@ import os
 import threading
 import time
 
-from conftest import mavsdk_udpin_url
-from helpers import (
+from hexpilot_test import (
     BackgroundRecorder,
     MISSION_STATE_COMPLETE,
     Wp,
+    approach_report,
     bounded,
     distance_m,
-    far_when_reached,
     dump_timeline,
+    far_when_reached,
     flight_budget_s,
     home_of,
     mavlink,
     mavsdk_mission_items,
+    mavsdk_udpin_url,
     passes_in_order,
     set_message_rate,
-    approach_report,
     wait_landed_disarmed,
     wait_until,
 )

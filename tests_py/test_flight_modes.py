@@ -4,7 +4,7 @@ MAVSDK takeoff -> Hold -> land (disarms by itself), and QGroundControl's mission
 
 import time
 
-from helpers import (
+from hexpilot_test import (
     BackgroundRecorder,
     MISSION_STATE_ACTIVE,
     MISSION_STATE_COMPLETE,

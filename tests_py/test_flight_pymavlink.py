@@ -5,7 +5,7 @@ NAV_LAND item: on the ground (EXTENDED_SYS_STATE) and disarmed."""
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     MISSION_STATE_ACTIVE,
     MISSION_STATE_COMPLETE,
     Recorder,

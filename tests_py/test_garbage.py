@@ -8,7 +8,7 @@ import time
 
 from pymavlink.dialects.v20 import common as mav2
 
-from helpers import (
+from hexpilot_test import (
     assert_items_equal,
     download_mission,
     drain,

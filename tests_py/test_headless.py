@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-import helpers
-from helpers import hexpilot_bin, wait_for
+import hexpilot_test as ht
+from hexpilot_test import hexpilot_bin, wait_for
 
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLES = sorted(p for p in (ROOT / "examples").iterdir() if p.suffix in (".plan", ".waypoints"))
@@ -89,7 +89,7 @@ def test_plan_and_smooth_write_their_contracts(tmp_path):
 def test_run_tlog_records_packets_in_and_out(vehicle_factory, tmp_path):
     tlog = tmp_path / "run.tlog"
     v = vehicle_factory(speedup=1.0, extra_args=["--tlog", str(tlog)])
-    helpers.command_long(v.gcs, v.sysid, 512, (148, 0, 0, 0, 0, 0, 0), target_component=1)
+    ht.command_long(v.gcs, v.sysid, 512, (148, 0, 0, 0, 0, 0, 0), target_component=1)
     wait_for(v.gcs, "AUTOPILOT_VERSION", 3.0)
     v.stop_clean()
     lines = mavlogdump(tlog)

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     PX4_MODES,
     collect,
     command_ack,

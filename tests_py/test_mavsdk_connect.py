@@ -6,8 +6,7 @@ import time
 
 import pytest
 
-from conftest import mavsdk_udpin_url, mavsdk_udpout_url
-from helpers import bounded, wait_until
+from hexpilot_test import bounded, mavsdk_udpin_url, mavsdk_udpout_url, wait_until
 
 
 def _health_text(telemetry) -> str:

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     assert_items_equal,
     bounded,
     download_mission,

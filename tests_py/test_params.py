@@ -5,7 +5,7 @@ import struct
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     bounded,
     collect,
     drain,

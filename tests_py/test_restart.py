@@ -2,7 +2,7 @@
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     Item,
     assert_items_equal,
     download_mission,

@@ -2,7 +2,7 @@
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     collect,
     command_ack,
     command_long,

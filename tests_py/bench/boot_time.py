@@ -30,22 +30,22 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-import helpers  # noqa: E402
-from helpers import mavlink, mavutil  # noqa: E402
+import hexpilot_test as ht  # noqa: E402
+from hexpilot_test import mavlink, mavutil  # noqa: E402
 
 HEARTBEAT_TIMEOUT_S = 10.0
 HEALTH_TIMEOUT_S = 15.0
 
 
 def _argv(lease_n: int, gcs_port: int, state_dir: str) -> list[str]:
-    return [str(helpers.hexpilot_bin()), "run", "--instance", str(lease_n), "--gcs-remote",
+    return [str(ht.hexpilot_bin()), "run", "--instance", str(lease_n), "--gcs-remote",
             f"127.0.0.1:{gcs_port}", "--state-dir", state_dir]
 
 
 def _popen(argv: list[str]) -> subprocess.Popen:
     return subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, cwd=helpers.REPO_ROOT,
-                            preexec_fn=helpers._die_with_parent)
+                            stderr=subprocess.PIPE, cwd=ht.REPO_ROOT,
+                            preexec_fn=ht.die_with_parent)
 
 
 def _stop(proc: subprocess.Popen) -> None:
@@ -70,7 +70,7 @@ def _is_heartbeat(parser, data: bytes, sysid: int) -> bool:
 
 def time_to_heartbeat() -> float:
     """One run: seconds from just before Popen to the first HEARTBEAT datagram."""
-    lease = helpers.InstanceLease()
+    lease = ht.InstanceLease()
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     parser = mavlink.MAVLink(None)
@@ -107,12 +107,12 @@ def time_to_health_all_ok() -> float:
     from mavsdk import ComponentType, Configuration, Mavsdk
     from mavsdk.plugins.telemetry import Telemetry
 
-    lease = helpers.InstanceLease()
+    lease = ht.InstanceLease()
     gcs = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     gcs.bind(("127.0.0.1", 0))
     sdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
-        sdk.add_any_connection(f"udpin://127.0.0.1:{helpers.API_REMOTE_BASE + lease.n}")
+        sdk.add_any_connection(f"udpin://127.0.0.1:{ht.API_REMOTE_BASE + lease.n}")
         with tempfile.TemporaryDirectory(prefix="hexpilot-bench-") as state:
             argv = _argv(lease.n, gcs.getsockname()[1], state)
             t0 = time.perf_counter()
@@ -155,7 +155,7 @@ def _cpu_model() -> str:
 
 def _commit() -> str:
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=helpers.REPO_ROOT,
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ht.REPO_ROOT,
                               capture_output=True, text=True, timeout=5).stdout.strip() or "?"
     except OSError:
         return "?"
@@ -174,11 +174,11 @@ def main() -> int:
     ap.add_argument("--mavsdk-runs", type=int, default=5, help="health_all_ok runs (default 5; 0 skips)")
     args = ap.parse_args()
 
-    helpers.hexpilot_bin()  # fail early with a clear message
+    ht.hexpilot_bin()  # fail early with a clear message
     hb = [time_to_heartbeat() for _ in range(args.runs)]
     health = []
     if args.mavsdk_runs > 0:
-        helpers.quiet_mavsdk_logs("ERROR")
+        ht.quiet_mavsdk_logs("ERROR")
         for _ in range(args.mavsdk_runs):
             try:
                 health.append(time_to_health_all_ok())
@@ -190,7 +190,7 @@ def main() -> int:
     print(f"- Date: {now}; commit {_commit()}")
     print(f"- Machine: {len(os.sched_getaffinity(0))} CPUs (nproc), {_cpu_model()}; "
           f"load average at start {_load()}; {platform.system()} {platform.release()}")
-    print(f"- Binary: `{helpers.hexpilot_bin()}`, default parameters, speedup 1, 127.0.0.1 UDP\n")
+    print(f"- Binary: `{ht.hexpilot_bin()}`, default parameters, speedup 1, 127.0.0.1 UDP\n")
     print("| measure | runs | median | p90 | min | max | target |")
     print("|---|---|---|---|---|---|---|")
     s = _summary(hb)
