@@ -5,13 +5,10 @@ MAVSDK takeoff -> Hold -> land (disarms by itself), and QGroundControl's mission
 import time
 
 from hexpilot_test import (
+    AutopilotTester,
     BackgroundRecorder,
-    MISSION_STATE_ACTIVE,
-    MISSION_STATE_COMPLETE,
     PX4_MISSION_MODE,
-    Recorder,
     bounded,
-    command_long,
     distance_m,
     drain,
     flight_budget_s,
@@ -20,7 +17,6 @@ from hexpilot_test import (
     mavlink,
     mission_ne_alt,
     sample_mission,
-    statustexts,
     upload_mission,
     wait_for,
     wait_landed_disarmed,
@@ -113,22 +109,14 @@ def test_qgc_order_set_mode_mission_then_arm(flight_vehicle):
     assert hbs[1].custom_mode == PX4_MISSION_MODE, f"heartbeats after SET_MODE Mission: {modes}"
     assert not is_armed(hbs[1]), "SET_MODE armed the vehicle"
 
-    rec = Recorder(conn, vehicle.sysid)
-    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
-    arm_ack = rec.wait_for("COMMAND_ACK", 2.0,
-                           lambda m: m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM, "arm ack")
-    rec.run_for(vehicle.wall_s(0.5, slack_s=0.1))
-    assert arm_ack.result == mavlink.MAV_RESULT_ACCEPTED, \
-        f"arming in Mission mode: {arm_ack.to_dict()}; STATUSTEXT {statustexts(rec)}"
+    t = AutopilotTester(vehicle, conn)
+    rec = t.record()
+    t.arm()  # in Mission mode
 
-    rec.wait_for("MISSION_CURRENT", vehicle.wall_s(10.0),
-                 lambda m: m.mission_state == MISSION_STATE_ACTIVE, "mission ACTIVE after arming")
+    t.wait_mission_active(10.0, "mission ACTIVE after arming")
     budget = flight_budget_s(mission_ne_alt(home, items), 5.0, extra_s=240.0)
-    rec.wait_for("MISSION_CURRENT", vehicle.wall_s(budget),
-                 lambda m: m.mission_state == MISSION_STATE_COMPLETE, "mission COMPLETE")
-    rec.wait_for("EXTENDED_SYS_STATE", vehicle.wall_s(60.0),
-                 lambda m: m.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND, "on ground")
-    rec.wait_for("HEARTBEAT", vehicle.wall_s(10.0), lambda m: not is_armed(m), "disarmed")
+    t.wait_mission_complete(budget)
+    t.wait_landed_disarmed(60.0, 10.0)
 
     reached = [m.seq for m in rec.all("MISSION_ITEM_REACHED")]
     assert set(range(len(items))) <= set(reached), f"MISSION_ITEM_REACHED {sorted(set(reached))}"

@@ -6,21 +6,15 @@ NAV_LAND item: on the ground (EXTENDED_SYS_STATE) and disarmed."""
 import pytest
 
 from hexpilot_test import (
-    MISSION_STATE_ACTIVE,
-    MISSION_STATE_COMPLETE,
-    Recorder,
-    command_long,
+    AutopilotTester,
     distance_m,
     far_when_reached,
     flight_budget_s,
-    home_of,
-    is_armed,
     mavlink,
     mission_ne_alt,
     sample_mission,
     set_message_rate,
     statustexts,
-    upload_mission,
 )
 
 
@@ -29,45 +23,30 @@ from hexpilot_test import (
 @pytest.mark.parametrize("alt_m", [20.0, 35.0])
 def test_pymavlink_legacy_upload_mission_start_to_landing(flight_vehicle, alt_m):
     vehicle = flight_vehicle
-    conn = vehicle.gcs
-    home = home_of(vehicle)
+    t = AutopilotTester(vehicle)
+    home = t.home()
     items = sample_mission(home, alt_m=alt_m)
 
-    ack, requests = upload_mission(conn, vehicle, items, legacy=True, nack_int=True)
-    assert ack.type == mavlink.MAV_MISSION_ACCEPTED, ack.to_dict()
+    requests = t.upload(items, legacy=True, nack_int=True)
     kinds = [k for k, _, _ in requests]
     assert "MISSION_REQUEST" in kinds, f"no legacy MISSION_REQUEST after the NACK: {requests}"
     served = sorted({seq for k, seq, _ in requests if k == "MISSION_REQUEST"})
     assert served == list(range(len(items))), f"legacy requests for seqs {served}"
 
-    rec = Recorder(conn, vehicle.sysid)
-    set_message_rate(conn, vehicle, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 25.0)
-    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,))
-    arm = rec.wait_for("COMMAND_ACK", 2.0,
-                       lambda m: m.command == mavlink.MAV_CMD_COMPONENT_ARM_DISARM, "arm ack")
-    assert arm.result == mavlink.MAV_RESULT_ACCEPTED, f"{arm.to_dict()} {statustexts(rec)}"
-
-    # pymavlink's set_mode_auto(): MISSION_START with p1 = first item, p2 = last item.
-    command_long(conn, vehicle.sysid, mavlink.MAV_CMD_MISSION_START, (0.0, float(len(items) - 1)))
-    start = rec.wait_for("COMMAND_ACK", 2.0,
-                         lambda m: m.command == mavlink.MAV_CMD_MISSION_START, "MISSION_START ack")
-    assert start.result == mavlink.MAV_RESULT_ACCEPTED, \
-        f"MISSION_START: {start.to_dict()}; STATUSTEXT {statustexts(rec)}"
-    rec.wait_for("MISSION_CURRENT", vehicle.wall_s(5.0),
-                 lambda m: m.mission_state == MISSION_STATE_ACTIVE, "mission ACTIVE")
+    rec = t.record()
+    set_message_rate(t.conn, vehicle, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, 25.0)
+    t.arm()
+    t.start_mission(0, len(items) - 1)
+    t.wait_mission_active(5.0)
 
     budget = flight_budget_s(mission_ne_alt(home, items), 5.0, extra_s=240.0)
     last_seq = len(items) - 1
-    rec.wait_for("MISSION_ITEM_REACHED", vehicle.wall_s(budget), lambda m: m.seq == last_seq,
-                 f"MISSION_ITEM_REACHED for the last item (seq {last_seq}) within {budget:.0f} s "
-                 f"sim; reached so far {sorted({m.seq for m in rec.all('MISSION_ITEM_REACHED')})}"
-                 f"; STATUSTEXT {statustexts(rec)}")
-    rec.wait_for("MISSION_CURRENT", vehicle.wall_s(5.0),
-                 lambda m: m.mission_state == MISSION_STATE_COMPLETE, "mission COMPLETE")
-    rec.wait_for("EXTENDED_SYS_STATE", vehicle.wall_s(30.0),
-                 lambda m: m.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND, "on ground")
-    rec.wait_for("HEARTBEAT", vehicle.wall_s(10.0), lambda m: not is_armed(m),
-                 "disarmed after NAV_LAND")
+    t.wait("MISSION_ITEM_REACHED", budget, lambda m: m.seq == last_seq,
+           f"MISSION_ITEM_REACHED for the last item (seq {last_seq}) within {budget:.0f} s "
+           f"sim; reached so far {sorted({m.seq for m in rec.all('MISSION_ITEM_REACHED')})}"
+           f"; STATUSTEXT {statustexts(rec)}")
+    t.wait_mission_complete(5.0)
+    t.wait_landed_disarmed(30.0, 10.0, "after NAV_LAND")
 
     first_reached = []
     for m in rec.all("MISSION_ITEM_REACHED"):

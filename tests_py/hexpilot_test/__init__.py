@@ -11,6 +11,7 @@ Modules, one concern each:
 - `recording`: Recorder / BackgroundRecorder, STATUSTEXT joining, timeline dump
 - `state`: PX4 modes, armed, mission state, home, FLIGHT_SPEEDUP
 - `mavsdk_client`: MAVSDK client, positions, mission items, landed-and-disarmed wait
+- `tester`: AutopilotTester, the façade: connect, upload, arm, start, wait for a state
 
 Tests import from the package: `from hexpilot_test import Vehicle, wait_for, ...`.
 """
@@ -113,12 +114,18 @@ from .mavsdk_client import (  # noqa: F401
     wait_landed_disarmed,
     Wp,
 )
+from .tester import (  # noqa: F401
+    ACK_TIMEOUT_S,
+    AutopilotTester,
+)
 
 __all__ = [
+    "ACK_TIMEOUT_S",
     "API_BIND_BASE",
     "API_REMOTE_BASE",
     "approach_report",
     "assert_items_equal",
+    "AutopilotTester",
     "BackgroundRecorder",
     "bounded",
     "capture",
