@@ -1,5 +1,5 @@
 """Fence upload through MAVSDK's Geofence plugin, checked item by item over pymavlink with
-mission_type FENCE (reference §4.4, §4.5, §4.7)."""
+mission_type FENCE (docs/protocol.md, "Missions, fences, rally")."""
 
 import pytest
 

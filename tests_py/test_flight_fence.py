@@ -1,7 +1,7 @@
-"""No-flight zones in flight (issue 5, reference §4.4): a MAVSDK Geofence exclusion polygon across
-the direct route is flown around without one GLOBAL_POSITION_INT inside it (mission and return),
-and a mission with a waypoint inside a zone is refused at upload, the vehicle staying on the
-ground."""
+"""No-flight zones in flight (docs/protocol.md, "Flying"): a MAVSDK Geofence exclusion polygon
+across the direct route is flown around without one GLOBAL_POSITION_INT inside it (mission and
+return), and a mission with a waypoint inside a zone is refused at upload, the vehicle staying on
+the ground."""
 
 import os
 import time

@@ -1,10 +1,10 @@
-"""The MAVSDK mission example, flown end to end over real UDP (issue 5, reference §2.2, §4.2,
-§4.3): connect, health_all_ok, upload waypoints with speeds, arm, start_mission, follow
-mission_progress to the end, is_mission_finished, return_to_launch, landed and disarmed.
+"""The MAVSDK mission example, flown end to end over real UDP (docs/protocol.md, "Missions, fences,
+rally" and "Flying"): connect, health_all_ok, upload waypoints with speeds, arm, start_mission,
+follow mission_progress to the end, is_mission_finished, return_to_launch, landed and disarmed.
 
-Every GLOBAL_POSITION_INT on the GCS link is recorded (25 Hz simulated) over the whole flight:
-each waypoint must be passed, in order, within its acceptance radius (3-D, relative altitude),
-and the return must end on the ground at home."""
+Every GLOBAL_POSITION_INT on the GCS link is recorded (25 Hz simulated) over the whole flight: each
+waypoint must be passed, in order, within its acceptance radius (3-D, relative altitude), and the
+return must end on the ground at home."""
 
 import math
 import os

@@ -1,4 +1,4 @@
-"""Flight modes with PX4 semantics, driven as clients drive them (issue 5, reference §2.2, §2.3):
+"""Flight modes with PX4 semantics, driven as clients drive them (docs/protocol.md, "Flying"):
 MAVSDK takeoff -> Hold -> land (disarms by itself), and QGroundControl's mission start order
 (SET_MODE message Mission first, then arm)."""
 

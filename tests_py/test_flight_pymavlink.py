@@ -1,7 +1,7 @@
-"""A pymavlink script flying a mission (issue 5, reference §4.3, §4.6): legacy MISSION_ITEM upload
-(the vehicle's MISSION_REQUEST_INT is NACKed with MAV_MISSION_UNSUPPORTED, so it falls back to
-MISSION_REQUEST), arm, MISSION_START, a MISSION_ITEM_REACHED for every item, and at the end of the
-NAV_LAND item: on the ground (EXTENDED_SYS_STATE) and disarmed."""
+"""A pymavlink script flying a mission (docs/protocol.md, "Missions, fences, rally"): legacy
+MISSION_ITEM upload (the vehicle's MISSION_REQUEST_INT is NACKed with MAV_MISSION_UNSUPPORTED, so it
+falls back to MISSION_REQUEST), arm, MISSION_START, a MISSION_ITEM_REACHED for every item, and at
+the end of the NAV_LAND item: on the ground (EXTENDED_SYS_STATE) and disarmed."""
 
 import pytest
 

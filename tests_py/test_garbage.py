@@ -1,5 +1,5 @@
-"""Bad input never stops the vehicle (issue 2 §8): 5,000 garbage datagrams at the GCS port, then
-it still heartbeats, answers, and its mission is intact."""
+"""Bad input never stops the vehicle (docs/protocol.md, "Robustness"): 5,000 garbage datagrams at
+the GCS port, then it still heartbeats, answers, and its mission is intact."""
 
 import random
 import socket

@@ -1,4 +1,5 @@
-"""Heartbeat identity and the basic request/command answers (reference §1, §2.3, §6, §9)."""
+"""Heartbeat identity and the basic request/command answers (docs/protocol.md, "Links and ports" and
+"Commands")."""
 
 import statistics
 import struct
@@ -46,7 +47,8 @@ def test_heartbeat_rate_is_1hz(vehicle):
     gaps = [b._wall - a._wall for a, b in zip(ours, ours[1:])]
     med = statistics.median(gaps)
     assert 0.8 <= med <= 1.2, f"median heartbeat interval {med:.3f} s (gaps {gaps})"
-    # Any other component heartbeating must not look like an autopilot (reference §1.1).
+    # Any other component heartbeating must not look like an autopilot (MAVSDK takes compid 1 with a
+    # non-zero sysid for one).
     for m in hbs:
         if m.get_srcComponent() != 1:
             assert m.autopilot == mavlink.MAV_AUTOPILOT_INVALID and m.base_mode == 0, m.to_dict()

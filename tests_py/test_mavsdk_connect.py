@@ -1,5 +1,5 @@
 """MAVSDK (native 4.x binding) finds the vehicle as an autopilot and reports it healthy
-(reference §1.1, §3.2), over both UDP directions on the API link."""
+(HEARTBEAT from compid 1, SYS_STATUS sensor bits), over both UDP directions on the API link."""
 
 import math
 import time

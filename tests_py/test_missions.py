@@ -1,5 +1,5 @@
 """Mission upload, download and clear through MAVSDK's Mission plugin and through pymavlink's
-legacy and INT messages (reference §4.1, §4.2, §4.6, §4.7)."""
+legacy and INT messages (docs/protocol.md, "Missions, fences, rally")."""
 
 import math
 import time
@@ -89,7 +89,7 @@ def test_mavsdk_mission_upload_download_clear(vehicle, drone):
 
 def test_mavsdk_mission_with_takeoff_and_land_is_accepted(vehicle, drone):
     """MAVSDK's extra items (takeoff, the NAV_WAYPOINT before NAV_LAND, NAV_LAND, RTL) are
-    accepted and stored (reference §10.11)."""
+    accepted and stored, as PX4 stores them."""
     from mavsdk.plugins.mission import Mission, MissionItem, MissionPlan
 
     home = home_of(vehicle)

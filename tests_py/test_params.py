@@ -1,4 +1,5 @@
-"""The parameter service (reference §5): MAVSDK download and set, pymavlink fetch-all, refusals."""
+"""The parameter service (docs/protocol.md, "Parameters"): MAVSDK download and set, pymavlink
+fetch-all, refusals."""
 
 import math
 import struct

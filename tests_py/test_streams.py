@@ -1,4 +1,4 @@
-"""Telemetry streams per link and their control (issue 2 §3; reference §3, §9)."""
+"""Telemetry streams per link and their control (docs/protocol.md, "Streams")."""
 
 import pytest
 
@@ -14,7 +14,7 @@ from hexpilot_test import (
 STREAMED = ["HEARTBEAT", "SYS_STATUS", "EXTENDED_SYS_STATE", "GPS_RAW_INT", "HOME_POSITION",
             "GLOBAL_POSITION_INT", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED",
             "VFR_HUD", "BATTERY_STATUS", "MISSION_CURRENT"]
-HEALTH_BITS = 0x1000002F  # gyro, accel, mag, baro, GPS, pre-arm check (reference §3.2)
+HEALTH_BITS = 0x1000002F  # gyro, accel, mag, baro, GPS, pre-arm check: what MAVSDK health needs
 
 
 def _by_type(msgs):
@@ -44,7 +44,7 @@ def test_gcs_link_streams(vehicle):
     gp = msgs["GLOBAL_POSITION_INT"][-1]
     assert abs(home.latitude - gp.lat) < 100 and abs(home.longitude - gp.lon) < 100, (
         "standing vehicle not at home", home.to_dict(), gp.to_dict())
-    # Rough default rates (PX4 NORMAL set, reference §3.3): GLOBAL_POSITION_INT 5-10 Hz.
+    # Rough default rates (PX4 NORMAL set, docs/protocol.md "Streams"): GLOBAL_POSITION_INT 5-10 Hz.
     n = len(msgs["GLOBAL_POSITION_INT"])
     assert 3 * 4.5 <= n <= 60 * 4.5, f"{n} GLOBAL_POSITION_INT in 4.5 s"
 
@@ -59,7 +59,7 @@ def test_api_link_streams_to_its_remote(vehicle_factory):
         for t in ("HEARTBEAT", "SYS_STATUS", "GLOBAL_POSITION_INT", "ATTITUDE",
                   "ATTITUDE_QUATERNION", "EXTENDED_SYS_STATE"):
             assert t in msgs, f"{t} not streamed on the API link within 3 s"
-        # ONBOARD rates are higher than NORMAL ones (reference §3.3).
+        # ONBOARD rates are higher than NORMAL ones (docs/protocol.md "Streams").
         assert len(msgs["ATTITUDE"]) >= 10 * 3.0, f"{len(msgs['ATTITUDE'])} ATTITUDE in 3 s"
     finally:
         api.close()
