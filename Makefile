@@ -17,8 +17,9 @@ build:
 ## Build, run the Rust tests, create the Python venv from pinned requirements, run pytest.
 test: build test-rust test-py
 
+## Every test binary runs even when one fails (a red architecture test hides nothing).
 test-rust:
-	$(CARGO) test --release
+	$(CARGO) test --release --no-fail-fast
 
 $(VENV)/.installed: tests_py/requirements.txt
 	$(PYTHON) -m venv $(VENV)
