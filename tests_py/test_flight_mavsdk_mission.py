@@ -1,32 +1,32 @@
-"""The MAVSDK mission example, flown end to end over real UDP (issue 5, reference §2.2, §4.2,
-§4.3): connect, health_all_ok, upload waypoints with speeds, arm, start_mission, follow
-mission_progress to the end, is_mission_finished, return_to_launch, landed and disarmed.
+"""The MAVSDK mission example, flown end to end over real UDP (docs/protocol.md, "Missions, fences,
+rally" and "Flying"): connect, health_all_ok, upload waypoints with speeds, arm, start_mission,
+follow mission_progress to the end, is_mission_finished, return_to_launch, landed and disarmed.
 
-Every GLOBAL_POSITION_INT on the GCS link is recorded (25 Hz simulated) over the whole flight:
-each waypoint must be passed, in order, within its acceptance radius (3-D, relative altitude),
-and the return must end on the ground at home."""
+Every GLOBAL_POSITION_INT on the GCS link is recorded (25 Hz simulated) over the whole flight: each
+waypoint must be passed, in order, within its acceptance radius (3-D, relative altitude), and the
+return must end on the ground at home."""
 
 import math
 import os
 import threading
 import time
 
-from conftest import mavsdk_udpin_url
-from helpers import (
+from hexpilot_test import (
     BackgroundRecorder,
     MISSION_STATE_COMPLETE,
     Wp,
+    approach_report,
     bounded,
     distance_m,
-    far_when_reached,
     dump_timeline,
+    far_when_reached,
     flight_budget_s,
     home_of,
     mavlink,
     mavsdk_mission_items,
+    mavsdk_udpin_url,
     passes_in_order,
     set_message_rate,
-    approach_report,
     wait_landed_disarmed,
     wait_until,
 )

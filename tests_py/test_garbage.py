@@ -1,5 +1,5 @@
-"""Bad input never stops the vehicle (issue 2 §8): 5,000 garbage datagrams at the GCS port, then
-it still heartbeats, answers, and its mission is intact."""
+"""Bad input never stops the vehicle (docs/protocol.md, "Robustness"): 5,000 garbage datagrams at
+the GCS port, then it still heartbeats, answers, and its mission is intact."""
 
 import random
 import socket
@@ -8,7 +8,7 @@ import time
 
 from pymavlink.dialects.v20 import common as mav2
 
-from helpers import (
+from hexpilot_test import (
     assert_items_equal,
     download_mission,
     drain,

@@ -1,13 +1,12 @@
 """MAVSDK (native 4.x binding) finds the vehicle as an autopilot and reports it healthy
-(reference §1.1, §3.2), over both UDP directions on the API link."""
+(HEARTBEAT from compid 1, SYS_STATUS sensor bits), over both UDP directions on the API link."""
 
 import math
 import time
 
 import pytest
 
-from conftest import mavsdk_udpin_url, mavsdk_udpout_url
-from helpers import bounded, wait_until
+from hexpilot_test import bounded, mavsdk_udpin_url, mavsdk_udpout_url, wait_until
 
 
 def _health_text(telemetry) -> str:

@@ -1,11 +1,12 @@
-"""The parameter service (reference §5): MAVSDK download and set, pymavlink fetch-all, refusals."""
+"""The parameter service (docs/protocol.md, "Parameters"): MAVSDK download and set, pymavlink
+fetch-all, refusals."""
 
 import math
 import struct
 
 import pytest
 
-from helpers import (
+from hexpilot_test import (
     bounded,
     collect,
     drain,
