@@ -3,10 +3,12 @@
 //! Run: `cargo bench --bench dynamics` (results recorded in docs/benchmarks.md).
 
 use criterion::{BatchSize, Criterion, Throughput, criterion_group, criterion_main};
-use hexpilot::control::{FlightController, Gains, Setpoint};
-use hexpilot::dynamics::{Airframe, HeliModel, RigidBodyState, SimConfig};
-use hexpilot::guidance::{Command, HeliSim, ProfileSpec, RefPath, trapezoid_path};
+use hexpilot::control::{CascadeController, Gains, Setpoint};
+use hexpilot::dynamics::{Airframe, HeliModel, PhysicsConfig, RigidBodyState};
+use hexpilot::guidance::{Directive, ProfileSpec, RefPath, trapezoid_path};
 use hexpilot::smoothing::smooth;
+use hexpilot::time::SimTime;
+use hexpilot::vehicle::helicopter::Helicopter;
 use nalgebra::{Vector2, Vector3};
 use std::hint::black_box;
 
@@ -24,7 +26,7 @@ fn model_and_controllers(c: &mut Criterion) {
                 let s = RigidBodyState::at_rest(Vector3::new(0.0, 0.0, -50.0), 0.0);
                 let mut m = HeliModel::new(af, s, 0.0);
                 m.set_rotor_speed(1.0);
-                (m, FlightController::new(af, Gains::default()))
+                (m, CascadeController::new(af, Gains::default()))
             },
             |(mut m, mut ctl)| {
                 let sp = Setpoint {
@@ -47,7 +49,7 @@ fn model_and_controllers(c: &mut Criterion) {
     g.finish();
 }
 
-/// The full closed loop the runtime uses: HeliSim with guidance and every disturbance on.
+/// The full closed loop the runtime uses: Helicopter with guidance and every disturbance on.
 fn heli_sim_with_disturbances(c: &mut Criterion) {
     let mut g = c.benchmark_group("heli_sim_disturbed");
     g.throughput(Throughput::Elements(STEPS));
@@ -56,11 +58,17 @@ fn heli_sim_with_disturbances(c: &mut Criterion) {
         b.iter_batched(
             || {
                 let start = Vector3::new(0.0, 0.0, -30.0);
-                HeliSim::new(Airframe::default(), Gains::default(), SimConfig::default(), 1, start)
+                Helicopter::new(
+                    Airframe::default(),
+                    Gains::default(),
+                    PhysicsConfig::default(),
+                    1,
+                    start,
+                )
             },
             |mut sim| {
-                let cmd = Command::HoldPosition { pos_ned_m: target, yaw_rad: 0.5 };
-                let _ = sim.step_n(&cmd, STEPS);
+                let cmd = Directive::HoldPosition { pos_ned_m: target, yaw_rad: 0.5 };
+                let _ = sim.step_n(&cmd, SimTime::ZERO, STEPS);
                 black_box(sim.true_state().pos_ned_m)
             },
             BatchSize::LargeInput,
@@ -98,7 +106,7 @@ fn smoothing_20km(c: &mut Criterion) {
     let path = plan_20km();
     let mut g = c.benchmark_group("smoothing");
     g.sample_size(20);
-    let step_s = SimConfig::default().smoothing_step_s;
+    let step_s = PhysicsConfig::default().smoothing_step_s;
     let name = format!("plan_{:.0}m_{}pts_dt{:.0}ms", path.length_m(), path.len(), step_s * 1e3);
     g.bench_function(name, |b| {
         b.iter(|| {

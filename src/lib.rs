@@ -5,24 +5,25 @@
 //! The core is pure (no tokio, no sockets, no clock): every function takes simulated time
 //! [`time::SimTime`] and inputs and returns outputs. Data flows one way each tick:
 //! link → [`protocol`] → [`mission`] → [`planner`] → [`guidance`] → [`control`] →
-//! [`dynamics`] → [`telemetry`] → link. Only `sim::runner` and `link` (feature `runtime`) read
-//! the wall clock and own sockets.
+//! [`dynamics`] → [`telemetry`] → link. [`vehicle`] owns the one vehicle and [`world`] joins
+//! it to its links' protocol services and telemetry. Only `runtime` (feature `runtime`) reads
+//! the wall clock and owns sockets.
 #![warn(missing_docs)]
 
 pub mod control;
 pub mod dynamics;
-pub mod flight;
 pub mod geo;
 pub mod guidance;
-pub mod link;
 pub mod mission;
 pub mod mission_file;
 pub mod params;
 pub mod persist;
 pub mod planner;
 pub mod protocol;
-pub mod sim;
+#[cfg(feature = "runtime")]
+pub mod runtime;
 pub mod smoothing;
 pub mod telemetry;
 pub mod time;
 pub mod vehicle;
+pub mod world;

@@ -1,7 +1,7 @@
 //! Simulated time: integer microseconds since boot.
 //!
 //! Every pure module takes `now: SimTime` as an argument and never reads a clock. Only the
-//! runtime (`sim::runner`) maps wall time to simulated time, pacing by `--speedup`.
+//! runtime (`runtime::runner`) maps wall time to simulated time, pacing by `--speedup`.
 
 use std::ops::{Add, AddAssign, Sub};
 

@@ -2,11 +2,25 @@
 //! 60 s, and steps in height, velocity and yaw that settle without sustained oscillation within
 //! the times documented in docs/dynamics.md §4.
 
-use hexpilot::control::{FlightController, Gains, Setpoint};
-use hexpilot::dynamics::{Airframe, HeliModel, RigidBodyState, SimConfig};
-use hexpilot::guidance::{Command, HeliSim};
-use hexpilot::time::SimDuration;
+use hexpilot::control::{CascadeController, Gains, Setpoint};
+use hexpilot::dynamics::{Airframe, HeliModel, PhysicsConfig, RigidBodyState};
+use hexpilot::guidance::Directive;
+use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::vehicle::helicopter::{Helicopter, StepError};
 use nalgebra::{Vector2, Vector3};
+
+/// Flies `directive` for `duration` from the test's clock `t`, moving it on.
+fn fly_for(
+    heli: &mut Helicopter,
+    directive: &Directive,
+    t: &mut SimTime,
+    duration: SimDuration,
+) -> Result<(), StepError> {
+    let to = *t + duration;
+    let r = heli.advance(directive, *t, to);
+    *t = to;
+    r
+}
 
 const DT_S: f64 = 1.0 / 400.0;
 
@@ -19,7 +33,7 @@ fn run(af: Airframe, secs: f64, sp: impl Fn(f64) -> Setpoint) -> Vec<(f64, Rigid
     let mut m =
         HeliModel::new(af, RigidBodyState::at_rest(Vector3::new(0.0, 0.0, -50.0), 0.0), 0.0);
     m.set_rotor_speed(1.0);
-    let mut c = FlightController::new(af, Gains::default());
+    let mut c = CascadeController::new(af, Gains::default());
     let mut out = Vec::new();
     let steps = (secs / DT_S).round() as u32;
     for k in 0..steps {
@@ -72,18 +86,18 @@ fn hover_holds_altitude_and_position_for_60_s_on_both_airframes() {
 }
 
 #[test]
-fn hover_in_heli_sim_holds_for_60_s_on_both_airframes() {
+fn hover_in_closed_loop_holds_for_60_s_on_both_airframes() {
     for (name, af) in airframes() {
         let start = Vector3::new(10.0, -5.0, -30.0);
-        let mut sim = HeliSim::new(af, Gains::default(), SimConfig::calm(), 7, start);
-        let cmd = Command::HoldPosition { pos_ned_m: start, yaw_rad: 0.0 };
+        let mut sim = Helicopter::new(af, Gains::default(), PhysicsConfig::calm(), 7, start);
+        let mut t = SimTime::ZERO;
+        let cmd = Directive::HoldPosition { pos_ned_m: start, yaw_rad: 0.0 };
         for _ in 0..600 {
-            sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+            fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(100)).expect("step");
             let s = sim.true_state();
             assert!((s.pos_ned_m.z - start.z).abs() < 0.3, "{name}: alt {}", s.pos_ned_m.z);
             assert!((s.pos_ned_m - start).xy().norm() < 0.5, "{name}: pos {:?}", s.pos_ned_m);
         }
-        assert_eq!(sim.now().as_micros(), 60_000_000);
     }
 }
 

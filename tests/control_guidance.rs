@@ -1,11 +1,25 @@
-//! Guidance in closed loop (HeliSim, no disturbances): take-off, multi-leg path following on
+//! Guidance in closed loop (Helicopter, no disturbances): take-off, multi-leg path following on
 //! both airframes with every waypoint passed within its acceptance radius, and landing.
 
 use hexpilot::control::Gains;
-use hexpilot::dynamics::{Airframe, SimConfig};
-use hexpilot::guidance::{Command, HeliSim, ProfileSpec, RefPath, RefPoint, trapezoid_path};
+use hexpilot::dynamics::{Airframe, PhysicsConfig};
+use hexpilot::guidance::{Directive, ProfileSpec, RefPath, RefPoint, trapezoid_path};
 use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::vehicle::helicopter::{Helicopter, StepError};
 use nalgebra::Vector3;
+
+/// Flies `directive` for `duration` from the test's clock `t`, moving it on.
+fn fly_for(
+    heli: &mut Helicopter,
+    directive: &Directive,
+    t: &mut SimTime,
+    duration: SimDuration,
+) -> Result<(), StepError> {
+    let to = *t + duration;
+    let r = heli.advance(directive, *t, to);
+    *t = to;
+    r
+}
 
 /// A hand-built 5-leg path at 30–35 m with corners of 90°, 45° and 135° (and a vertical
 /// take-off leg), a point every 20 m as the planner makes them, slow at corners.
@@ -30,32 +44,33 @@ fn multi_leg_path(cruise_mps: f64) -> RefPath {
     trapezoid_path(&corners, &speeds, &spec).expect("valid path")
 }
 
-fn fly(af: Airframe, path: &RefPath) -> (HeliSim, Vec<Vector3<f64>>) {
-    let mut sim = HeliSim::new(af, Gains::default(), SimConfig::calm(), 3, Vector3::zeros());
-    let cmd = Command::FollowPath { path, start: SimTime::ZERO };
+fn fly(af: Airframe, path: &RefPath) -> (Helicopter, SimTime, Vec<Vector3<f64>>) {
+    let mut sim = Helicopter::new(af, Gains::default(), PhysicsConfig::calm(), 3, Vector3::zeros());
+    let mut t = SimTime::ZERO;
+    let cmd = Directive::FollowPath { path, start: SimTime::ZERO };
     let mut track = Vec::new();
     for _ in 0..6000 {
-        sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+        fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(100)).expect("step");
         track.push(sim.true_state().pos_ned_m);
         if sim.progress().path.finished {
             break;
         }
     }
-    (sim, track)
+    (sim, t, track)
 }
 
 #[test]
 fn both_airframes_take_off_and_fly_a_multi_leg_path_through_every_waypoint() {
     let path = multi_leg_path(12.0);
     for (name, af) in [("skeldar", Airframe::default()), ("small", Airframe::small_5kg())] {
-        let (sim, track) = fly(af, &path);
+        let (sim, t, track) = fly(af, &path);
         let st = sim.progress().path;
         assert!(st.finished, "{name}: not finished, at point {}", st.target_index);
         for (i, p) in path.points().iter().enumerate() {
             let closest = track.iter().map(|q| (q - p.pos_ned_m).norm()).fold(f64::MAX, f64::min);
             assert!(closest <= p.acceptance_m, "{name}: point {i} missed by {closest} m");
         }
-        let secs = sim.now().as_secs_f64();
+        let secs = t.as_secs_f64();
         assert!(
             secs < 2.0 * path.duration_s() + 30.0,
             "{name}: took {secs} s, plan {}",
@@ -67,12 +82,18 @@ fn both_airframes_take_off_and_fly_a_multi_leg_path_through_every_waypoint() {
 #[test]
 fn cross_track_error_stays_small_on_straight_legs() {
     let path = multi_leg_path(12.0);
-    let mut sim =
-        HeliSim::new(Airframe::default(), Gains::default(), SimConfig::calm(), 3, Vector3::zeros());
-    let cmd = Command::FollowPath { path: &path, start: SimTime::ZERO };
+    let mut sim = Helicopter::new(
+        Airframe::default(),
+        Gains::default(),
+        PhysicsConfig::calm(),
+        3,
+        Vector3::zeros(),
+    );
+    let mut t = SimTime::ZERO;
+    let cmd = Directive::FollowPath { path: &path, start: SimTime::ZERO };
     let mut worst: f64 = 0.0;
     for _ in 0..60_000 {
-        sim.step(&cmd, SimDuration::from_millis(10)).expect("step");
+        fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(10)).expect("step");
         let p = sim.progress().path;
         if p.finished {
             break;
@@ -85,19 +106,26 @@ fn cross_track_error_stays_small_on_straight_legs() {
 #[test]
 fn climb_then_land_touches_down_gently_and_stays() {
     let af = Airframe::default();
-    let mut sim =
-        HeliSim::new(af, Gains::default(), SimConfig::calm(), 1, Vector3::new(5.0, 5.0, 0.0));
+    let mut sim = Helicopter::new(
+        af,
+        Gains::default(),
+        PhysicsConfig::calm(),
+        1,
+        Vector3::new(5.0, 5.0, 0.0),
+    );
+    let mut t = SimTime::ZERO;
     assert!(sim.on_ground());
-    sim.step(&Command::Idle, SimDuration::from_secs(10)).expect("idle");
+    fly_for(&mut sim, &Directive::Idle, &mut t, SimDuration::from_secs(10)).expect("idle");
     assert!(sim.on_ground() && sim.rotor_speed_frac() > 0.99);
     let top = Vector3::new(5.0, 5.0, -20.0);
-    sim.step(&Command::ClimbTo { pos_ned_m: top }, SimDuration::from_secs(25)).expect("climb");
+    fly_for(&mut sim, &Directive::ClimbTo { pos_ned_m: top }, &mut t, SimDuration::from_secs(25))
+        .expect("climb");
     assert!((sim.true_state().pos_ned_m - top).norm() < 0.3, "{:?}", sim.true_state().pos_ned_m);
-    let land = Command::Land { north_m: 5.0, east_m: 5.0 };
+    let land = Directive::Land { north_m: 5.0, east_m: 5.0 };
     let mut touchdown_speed = None;
     for _ in 0..8000 {
         let vz = sim.true_state().vel_ned_mps.z;
-        sim.step(&land, SimDuration::from_millis(10)).expect("land");
+        fly_for(&mut sim, &land, &mut t, SimDuration::from_millis(10)).expect("land");
         assert!(vz <= Gains::default().guidance.land_mps * 1.3, "descending at {vz} m/s");
         if sim.progress().touched_down && touchdown_speed.is_none() {
             touchdown_speed = Some(vz);
@@ -108,29 +136,29 @@ fn climb_then_land_touches_down_gently_and_stays() {
     assert!(sim.on_ground());
     assert_eq!(sim.true_state().pos_ned_m.z, 0.0);
     assert!((sim.true_state().pos_ned_m.xy() - top.xy()).norm() < 0.5);
-    sim.step(&Command::MotorsOff, SimDuration::from_secs(20)).expect("off");
+    fly_for(&mut sim, &Directive::MotorsOff, &mut t, SimDuration::from_secs(20)).expect("off");
     assert!(sim.rotor_speed_frac() < 0.01 && sim.on_ground());
 }
 
 #[test]
 fn caller_step_size_does_not_change_the_flight() {
     let mk = || {
-        HeliSim::new(
+        Helicopter::new(
             Airframe::default(),
             Gains::default(),
-            SimConfig::calm(),
+            PhysicsConfig::calm(),
             1,
             Vector3::new(0.0, 0.0, -10.0),
         )
     };
-    let cmd = Command::HoldPosition { pos_ned_m: Vector3::new(20.0, 0.0, -15.0), yaw_rad: 1.0 };
-    let mut a = mk();
-    let mut b = mk();
-    a.step(&cmd, SimDuration::from_secs(10)).expect("a");
+    let cmd = Directive::HoldPosition { pos_ned_m: Vector3::new(20.0, 0.0, -15.0), yaw_rad: 1.0 };
+    let (mut a, mut ta) = (mk(), SimTime::ZERO);
+    let (mut b, mut tb) = (mk(), SimTime::ZERO);
+    fly_for(&mut a, &cmd, &mut ta, SimDuration::from_secs(10)).expect("a");
     for _ in 0..10_000 {
-        b.step(&cmd, SimDuration::from_micros(1000)).expect("b");
+        fly_for(&mut b, &cmd, &mut tb, SimDuration::from_micros(1000)).expect("b");
     }
-    assert_eq!(a.now(), b.now());
+    assert_eq!(ta, tb);
     assert_eq!(a.true_state().pos_ned_m.x.to_bits(), b.true_state().pos_ned_m.x.to_bits());
 }
 
@@ -149,28 +177,38 @@ fn a_non_finite_path_is_rejected_readably() {
 
 #[test]
 fn climb_from_motors_off_spools_up_then_lifts_off() {
-    let mut sim = HeliSim::new(
+    let mut sim = Helicopter::new(
         Airframe::small_5kg(),
         Gains::default(),
-        SimConfig::calm(),
+        PhysicsConfig::calm(),
         1,
         Vector3::zeros(),
     );
-    sim.step(&Command::MotorsOff, SimDuration::from_secs(1)).expect("off");
+    let mut t = SimTime::ZERO;
+    fly_for(&mut sim, &Directive::MotorsOff, &mut t, SimDuration::from_secs(1)).expect("off");
     assert!(sim.rotor_speed_frac() == 0.0 && sim.on_ground());
     let top = Vector3::new(0.0, 0.0, -10.0);
-    sim.step(&Command::ClimbTo { pos_ned_m: top }, SimDuration::from_millis(500)).expect("spool");
+    fly_for(
+        &mut sim,
+        &Directive::ClimbTo { pos_ned_m: top },
+        &mut t,
+        SimDuration::from_millis(500),
+    )
+    .expect("spool");
     assert!(sim.on_ground(), "must not lift before the rotor is up to speed");
-    sim.step(&Command::ClimbTo { pos_ned_m: top }, SimDuration::from_secs(20)).expect("climb");
+    fly_for(&mut sim, &Directive::ClimbTo { pos_ned_m: top }, &mut t, SimDuration::from_secs(20))
+        .expect("climb");
     assert!((sim.true_state().pos_ned_m - top).norm() < 0.3, "{:?}", sim.true_state().pos_ned_m);
 }
 
 #[test]
 fn a_non_finite_state_is_an_error_not_a_panic() {
     let start = Vector3::new(f64::NAN, 0.0, -10.0);
-    let mut sim = HeliSim::new(Airframe::default(), Gains::default(), SimConfig::calm(), 1, start);
-    let cmd = Command::HoldPosition { pos_ned_m: Vector3::new(0.0, 0.0, -10.0), yaw_rad: 0.0 };
-    let err = sim.step(&cmd, SimDuration::from_millis(10)).expect_err("NaN state");
+    let mut sim =
+        Helicopter::new(Airframe::default(), Gains::default(), PhysicsConfig::calm(), 1, start);
+    let mut t = SimTime::ZERO;
+    let cmd = Directive::HoldPosition { pos_ned_m: Vector3::new(0.0, 0.0, -10.0), yaw_rad: 0.0 };
+    let err = fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(10)).expect_err("NaN state");
     assert!(err.to_string().contains("not finite"), "{err}");
 }
 

@@ -3,10 +3,24 @@
 //! a path in wind, gusts, sensor noise, actuator bias and delay.
 
 use hexpilot::control::Gains;
-use hexpilot::dynamics::{Actuators, Airframe, Disturbances, RigidBodyState, SimConfig};
-use hexpilot::guidance::{Command, HeliSim, ProfileSpec, trapezoid_path};
+use hexpilot::dynamics::{Actuators, Airframe, Disturbances, PhysicsConfig, RigidBodyState};
+use hexpilot::guidance::{Directive, ProfileSpec, trapezoid_path};
 use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::vehicle::helicopter::{Helicopter, StepError};
 use nalgebra::Vector3;
+
+/// Flies `directive` for `duration` from the test's clock `t`, moving it on.
+fn fly_for(
+    heli: &mut Helicopter,
+    directive: &Directive,
+    t: &mut SimTime,
+    duration: SimDuration,
+) -> Result<(), StepError> {
+    let to = *t + duration;
+    let r = heli.advance(directive, *t, to);
+    *t = to;
+    r
+}
 
 fn bits(s: &RigidBodyState) -> Vec<u64> {
     let q = s.att_frd_to_ned.coords;
@@ -35,12 +49,14 @@ fn disturbed_flight(seed: u64) -> Vec<Vec<u64>> {
         acceptance_m: 4.0,
     };
     let path = trapezoid_path(&corners, &[0.0, 0.0, 3.0, 0.0], &spec).expect("path");
-    let cfg = SimConfig { glitch_per_h: 120.0, ..SimConfig::default() };
-    let mut sim = HeliSim::new(Airframe::default(), Gains::default(), cfg, seed, Vector3::zeros());
-    let cmd = Command::FollowPath { path: &path, start: SimTime::ZERO };
+    let cfg = PhysicsConfig { glitch_per_h: 120.0, ..PhysicsConfig::default() };
+    let mut sim =
+        Helicopter::new(Airframe::default(), Gains::default(), cfg, seed, Vector3::zeros());
+    let mut t = SimTime::ZERO;
+    let cmd = Directive::FollowPath { path: &path, start: SimTime::ZERO };
     let mut out = Vec::new();
     for _ in 0..600 {
-        sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+        fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(100)).expect("step");
         let mut b = bits(sim.true_state());
         b.extend(bits(sim.sensed_state()));
         out.push(b);
@@ -61,16 +77,17 @@ fn same_seed_gives_bitwise_identical_runs_and_other_seeds_differ() {
 fn hover_in_wind_gusts_noise_bias_and_delay_stays_close() {
     for seed in [9, 33, 101] {
         for af in [Airframe::default(), Airframe::small_5kg()] {
-            let cfg = SimConfig { glitch_per_h: 0.0, ..SimConfig::default() };
+            let cfg = PhysicsConfig { glitch_per_h: 0.0, ..PhysicsConfig::default() };
             let start = Vector3::new(0.0, 0.0, -30.0);
-            let mut sim = HeliSim::new(af, Gains::default(), cfg, seed, start);
-            let cmd = Command::HoldPosition { pos_ned_m: start, yaw_rad: 0.5 };
-            sim.step(&cmd, SimDuration::from_secs(20)).expect("settle");
+            let mut sim = Helicopter::new(af, Gains::default(), cfg, seed, start);
+            let mut t = SimTime::ZERO;
+            let cmd = Directive::HoldPosition { pos_ned_m: start, yaw_rad: 0.5 };
+            fly_for(&mut sim, &cmd, &mut t, SimDuration::from_secs(20)).expect("settle");
             // The controllers follow the GPS, whose error (σ 0.3 m horizontal, 0.45 m vertical,
             // correlated over 5 s) dominates; add the gust response (measured over 8 seeds: at
             // most 1.7 m vertical, 1.0 m horizontal).
             for _ in 0..600 {
-                sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+                fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(100)).expect("step");
                 let e = sim.true_state().pos_ned_m - start;
                 let (z, xy) = (e.z.abs(), e.xy().norm());
                 assert!(z < 2.1, "seed {seed} mass {}: altitude error {z} m", af.mass_kg);
@@ -82,7 +99,7 @@ fn hover_in_wind_gusts_noise_bias_and_delay_stays_close() {
 
 #[test]
 fn calm_config_senses_the_truth_and_adds_no_wind() {
-    let mut d = Disturbances::new(&SimConfig::calm(), 5, 0.0025);
+    let mut d = Disturbances::new(&PhysicsConfig::calm(), 5, 0.0025);
     let s = RigidBodyState::at_rest(Vector3::new(1.0, 2.0, -3.0), 0.3);
     assert_eq!(d.sense(&s), s);
     assert_eq!(d.wind_ned_mps(), Vector3::zeros());
@@ -92,10 +109,10 @@ fn calm_config_senses_the_truth_and_adds_no_wind() {
 
 #[test]
 fn mean_wind_blows_from_the_configured_direction() {
-    let cfg = SimConfig {
+    let cfg = PhysicsConfig {
         wind_speed_mps: 5.0,
         wind_from_rad: 270f64.to_radians(),
-        ..SimConfig::default()
+        ..PhysicsConfig::default()
     };
     let mut d = Disturbances::new(&cfg, 11, 0.0025);
     let n = 400 * 600;
@@ -106,7 +123,8 @@ fn mean_wind_blows_from_the_configured_direction() {
 
 #[test]
 fn actuator_delay_is_whole_steps_and_bias_is_bounded() {
-    let cfg = SimConfig { actuator_delay_s: 0.01, actuator_bias: 0.02, ..SimConfig::default() };
+    let cfg =
+        PhysicsConfig { actuator_delay_s: 0.01, actuator_bias: 0.02, ..PhysicsConfig::default() };
     let mut d = Disturbances::new(&cfg, 3, 0.0025);
     let zero = Actuators { rotor_on: true, ..Default::default() };
     let one = Actuators { collective: 0.5, ..zero };
@@ -121,12 +139,12 @@ fn actuator_delay_is_whole_steps_and_bias_is_bounded() {
 
 #[test]
 fn gps_glitch_offsets_the_sensed_position_only() {
-    let cfg = SimConfig {
+    let cfg = PhysicsConfig {
         glitch_per_h: 3600.0 * 400.0,
         glitch_offset_m: 7.0,
         gps_pos_std_m: 0.0,
         gps_vel_std_mps: 0.0,
-        ..SimConfig::default()
+        ..PhysicsConfig::default()
     };
     let mut d = Disturbances::new(&cfg, 1, 0.0025);
     let s = RigidBodyState::at_rest(Vector3::new(0.0, 0.0, -10.0), 0.0);
@@ -152,13 +170,14 @@ fn multi_leg_path_is_flown_in_wind_and_sensor_noise_on_both_airframes() {
         acceptance_m: 4.0,
     };
     let path = trapezoid_path(&corners, &[0.0, 0.0, 4.0, 2.0, 0.0], &spec).expect("path");
-    let cfg = SimConfig { glitch_per_h: 0.0, ..SimConfig::default() };
+    let cfg = PhysicsConfig { glitch_per_h: 0.0, ..PhysicsConfig::default() };
     for af in [Airframe::default(), Airframe::small_5kg()] {
-        let mut sim = HeliSim::new(af, Gains::default(), cfg, 21, Vector3::zeros());
-        let cmd = Command::FollowPath { path: &path, start: SimTime::ZERO };
+        let mut sim = Helicopter::new(af, Gains::default(), cfg, 21, Vector3::zeros());
+        let mut t = SimTime::ZERO;
+        let cmd = Directive::FollowPath { path: &path, start: SimTime::ZERO };
         let mut closest = vec![f64::MAX; path.len()];
         for _ in 0..3000 {
-            sim.step(&cmd, SimDuration::from_millis(100)).expect("step");
+            fly_for(&mut sim, &cmd, &mut t, SimDuration::from_millis(100)).expect("step");
             let p = sim.true_state().pos_ned_m;
             for (c, q) in closest.iter_mut().zip(path.points()) {
                 *c = c.min((q.pos_ned_m - p).norm());

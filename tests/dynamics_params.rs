@@ -3,7 +3,7 @@
 //! small-helicopter overlay equals `Airframe::small_5kg()`.
 
 use hexpilot::control::Gains;
-use hexpilot::dynamics::{Airframe, SimConfig};
+use hexpilot::dynamics::{Airframe, PhysicsConfig};
 use std::cell::RefCell;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -65,8 +65,8 @@ fn control_defaults_match_toml_and_every_name_is_read() {
 #[test]
 fn sim_defaults_match_toml_and_every_name_is_read() {
     let toml = toml_defaults("sim.toml");
-    let (s, asked) = build(&toml, SimConfig::from_lookup);
-    assert_eq!(s, SimConfig::default());
+    let (s, asked) = build(&toml, PhysicsConfig::from_lookup);
+    assert_eq!(s, PhysicsConfig::default());
     assert_eq!(asked, toml.keys().cloned().collect());
     assert!(s.physics_rate_hz >= 400);
 }

@@ -161,7 +161,7 @@ fn a_bad_step_is_refused_readably() {
 
 #[test]
 fn large_step_smoothing_agrees_with_the_400_hz_flight() {
-    assert_eq!(STEP_S, hexpilot::dynamics::SimConfig::default().smoothing_step_s);
+    assert_eq!(STEP_S, hexpilot::dynamics::PhysicsConfig::default().smoothing_step_s);
     let path = plan_through(&[(300.0, 0.0), (450.0, 259.8), (190.2, 409.8), (60.0, 80.0)]);
     for af in [Airframe::default(), Airframe::small_5kg()] {
         let fine = smooth(&path, &af, &Gains::default(), 0.0025).expect("400 Hz");

@@ -2,14 +2,14 @@
 //! honeycomb plans between zones that hug the direct route, smoothed through the helicopter
 //! model, never enter a zone, and the plan itself keeps at least `HEX_MARGIN_M` from every zone.
 
-use hexpilot::flight::config::FlightConfig;
-use hexpilot::flight::path::{LegEnd, ref_path};
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::fence::{Fence, Shape, Zone};
 use hexpilot::params::ParamStore;
 use hexpilot::planner::mission::{StartState, Waypoint, plan_mission};
 use hexpilot::planner::zones::ZoneNe;
 use hexpilot::smoothing::smooth;
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::path::{LegEnd, ref_path};
 use nalgebra::Vector3;
 
 const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
@@ -56,7 +56,7 @@ fn clearance(zones: &[ZoneNe], pts: &[(f64, f64)]) -> f64 {
 
 fn fly_between_zones(zones: Vec<Zone>, goals_ne: &[(f64, f64)]) {
     let params = ParamStore::from_embedded().expect("params");
-    let cfg = FlightConfig::from_params(&params);
+    let cfg = VehicleConfig::from_params(&params);
     let frame = LocalFrame::new(HOME);
     let fence = Fence { zones, return_point: None };
     let alt = cfg.min_level_alt_m();

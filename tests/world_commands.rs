@@ -1,4 +1,4 @@
-//! The command ACK matrix, driven through `SimWorld` as a sans-IO state machine: one ACK per
+//! The command ACK matrix, driven through `World` as a sans-IO state machine: one ACK per
 //! command, from component 1, addressed to the sender; NaN parameters mean "keep current";
 //! target component 0 or 1 is this vehicle; unknown commands get UNSUPPORTED at once.
 
@@ -8,19 +8,19 @@ use hexpilot::geo::GeoPoint;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
 use hexpilot::protocol::command::command_long;
-use hexpilot::sim::outbound::{Dest, LinkId, Outbound, Payload};
-use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::encode::heartbeat;
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::SimTime;
 use hexpilot::vehicle::FlightMode;
+use hexpilot::world::outbound::{Dest, LinkId, Outbound, Payload};
+use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
 
 const GCS: MavId = MavId { system_id: 245, component_id: 190 };
 const LINK: LinkId = LinkId(0);
 
-fn world() -> SimWorld {
-    SimWorld::new(WorldConfig {
+fn world() -> World {
+    World::new(WorldConfig {
         own: MavId { system_id: 1, component_id: 1 },
         home: GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 },
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
@@ -34,7 +34,7 @@ fn long(command: MavCmd, target_component: u8, p: [f32; 7]) -> Decoded {
     Decoded::Message { from: GCS, msg: Box::new(command_long(command, target, p)) }
 }
 
-fn send(w: &mut SimWorld, d: Decoded) -> Vec<Outbound> {
+fn send(w: &mut World, d: Decoded) -> Vec<Outbound> {
     let mut out = Vec::new();
     w.handle(LINK, d, SimTime(1_000_000), &mut out);
     out
@@ -116,7 +116,7 @@ fn nan_parameters_are_refused_where_a_value_is_needed() {
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_DENIED);
     let out = send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, NAN7));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_DENIED);
-    assert!(!w.state().armed);
+    assert!(!w.snapshot().armed());
 }
 
 #[test]
@@ -157,11 +157,11 @@ fn arm_is_idempotent_and_shows_in_the_heartbeat() {
             send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, with(1.0, [f32::NAN; 6])));
         assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
     }
-    let MavMessage::HEARTBEAT(h) = heartbeat(w.state()) else { panic!("heartbeat") };
+    let MavMessage::HEARTBEAT(h) = heartbeat(&w.snapshot()) else { panic!("heartbeat") };
     assert!(h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
     let out = send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, with(0.0, [f32::NAN; 6])));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
-    assert!(!w.state().armed);
+    assert!(!w.snapshot().armed());
 }
 
 #[test]
@@ -176,8 +176,8 @@ fn do_set_mode_armed_bit_is_not_an_arm_request() {
         ),
     );
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
-    assert_eq!(w.state().mode, FlightMode::Return);
-    assert!(!w.state().armed);
+    assert_eq!(w.snapshot().mode(), FlightMode::Return);
+    assert!(!w.snapshot().armed());
     let out = send(
         &mut w,
         long(
@@ -205,6 +205,54 @@ fn set_mode_message_changes_the_next_heartbeat_without_an_ack() {
         },
     );
     assert!(out.iter().all(|o| !matches!(&o.payload, Payload::Msg(MavMessage::COMMAND_ACK(_)))));
-    let MavMessage::HEARTBEAT(h) = heartbeat(w.state()) else { panic!("heartbeat") };
+    let MavMessage::HEARTBEAT(h) = heartbeat(&w.snapshot()) else { panic!("heartbeat") };
     assert_eq!(h.custom_mode, FlightMode::Land.px4_custom_mode());
+}
+
+/// Takes off and flies 10 s, GLOBAL_POSITION_INT asked every `interval_us` on the GCS link (None:
+/// the default rate); returns the true position reached and how many were sent on that link.
+fn climb_with_stream_interval(interval_us: Option<f32>) -> (nalgebra::Vector3<f64>, usize) {
+    let mut w = world();
+    if let Some(us) = interval_us {
+        let p = with(33.0, [us, 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let out = send(&mut w, long(MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL, 1, p));
+        assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    }
+    let out = send(&mut w, long(MavCmd::MAV_CMD_NAV_TAKEOFF, 1, NAN7));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    let out = send(&mut w, long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, 1, with(1.0, [0.0; 6])));
+    assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_ACCEPTED);
+    let mut sent = 0;
+    let mut out = Vec::new();
+    let mut t = SimTime(1_000_000);
+    while t < SimTime(11_000_000) {
+        t += hexpilot::time::SimDuration::from_millis(100);
+        w.advance(t, &mut out);
+        sent += out
+            .drain(..)
+            .filter(|o| {
+                o.dest == Dest::Link(LINK)
+                    && matches!(o.payload, Payload::Msg(MavMessage::GLOBAL_POSITION_INT(_)))
+            })
+            .count();
+        let next = w.next_deadline().expect("telemetry is always due");
+        assert!(
+            next > w.now(),
+            "deadline {next:?} not after {:?}: the runtime would spin",
+            w.now()
+        );
+    }
+    (w.vehicle().true_pos_ned_m(), sent)
+}
+
+#[test]
+fn a_one_microsecond_stream_interval_does_not_change_how_the_vehicle_steps() {
+    let (default_pos, default_sent) = climb_with_stream_interval(None);
+    let (fast_pos, fast_sent) = climb_with_stream_interval(Some(1.0));
+    assert!(-default_pos.z > 2.0, "the vehicle must have climbed: {default_pos:?}");
+    let bits = |p: nalgebra::Vector3<f64>| p.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(default_pos), bits(fast_pos), "telemetry requests changed the flight");
+    let ticks = (10_000_000 / hexpilot::vehicle::LOGIC_TICK.as_micros()) as usize;
+    assert!(fast_sent > default_sent, "{fast_sent} sent at 1 µs, {default_sent} by default");
+    assert!(fast_sent <= ticks + 1, "{fast_sent} sent in 10 s: more than one per tick");
 }

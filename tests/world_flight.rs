@@ -10,11 +10,11 @@ use hexpilot::params::ParamStore;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
 use hexpilot::protocol::command::command_long;
-use hexpilot::sim::outbound::{LinkId, Outbound, Payload};
-use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::{FlightMode, LandedState, MissionState};
+use hexpilot::world::outbound::{LinkId, Outbound, Payload};
+use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
 use nalgebra::Vector3;
 
@@ -59,8 +59,8 @@ fn square_mission() -> Vec<MissionItem> {
     ]
 }
 
-fn world(missions: MissionStore) -> SimWorld {
-    SimWorld::new(WorldConfig {
+fn world(missions: MissionStore) -> World {
+    World::new(WorldConfig {
         own: ME,
         home: HOME,
         links: vec![LinkProfile::Normal],
@@ -76,7 +76,7 @@ fn store(mission: Vec<MissionItem>, fence: Vec<MissionItem>) -> MissionStore {
     s
 }
 
-fn send(w: &mut SimWorld, msg: MavMessage) -> Vec<Outbound> {
+fn send(w: &mut World, msg: MavMessage) -> Vec<Outbound> {
     let mut out = Vec::new();
     let now = w.now();
     w.handle(LinkId(0), Decoded::Message { from: GCS, msg: Box::new(msg) }, now, &mut out);
@@ -90,14 +90,14 @@ fn ack_of(out: &[Outbound]) -> Option<MavResult> {
     })
 }
 
-fn arm(w: &mut SimWorld) -> Option<MavResult> {
+fn arm(w: &mut World) -> Option<MavResult> {
     ack_of(&send(
         w,
         command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ME, [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]),
     ))
 }
 
-fn mission_mode(w: &mut SimWorld) -> Option<MavResult> {
+fn mission_mode(w: &mut World) -> Option<MavResult> {
     let nan = f32::NAN;
     ack_of(&send(
         w,
@@ -112,7 +112,7 @@ struct Flown {
     track: Vec<Vector3<f64>>,
 }
 
-fn fly(w: &mut SimWorld, limit_s: u64) -> Flown {
+fn fly(w: &mut World, limit_s: u64) -> Flown {
     let mut f = Flown { reached: Vec::new(), track: Vec::new() };
     let mut out = Vec::new();
     while w.now() < SimTime(limit_s * 1_000_000) {
@@ -123,8 +123,8 @@ fn fly(w: &mut SimWorld, limit_s: u64) -> Flown {
                 f.reached.push(r.seq);
             }
         }
-        f.track.push(w.true_pos_ned_m());
-        if w.state().mission_state == MissionState::Complete && !w.state().armed {
+        f.track.push(w.vehicle().true_pos_ned_m());
+        if w.snapshot().mission_state() == MissionState::Complete && !w.snapshot().armed() {
             break;
         }
     }
@@ -139,12 +139,12 @@ fn closest(track: &[Vector3<f64>], p: Vector3<f64>) -> f64 {
 fn mavsdk_order_flies_every_item_and_lands_disarmed() {
     let mut w = world(store(square_mission(), vec![]));
     assert_eq!(arm(&mut w), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(w.state().mode, FlightMode::Hold, "armed in Hold: nothing flies yet");
+    assert_eq!(w.snapshot().mode(), FlightMode::Hold, "armed in Hold: nothing flies yet");
     assert_eq!(mission_mode(&mut w), Some(MavResult::MAV_RESULT_ACCEPTED));
     let f = fly(&mut w, 900);
     assert_eq!(f.reached, vec![0, 1, 2, 3, 4], "every item reached once, in order");
-    assert_eq!(w.state().mission_state, MissionState::Complete);
-    assert!(!w.state().armed && w.state().landed == LandedState::OnGround);
+    assert_eq!(w.snapshot().mission_state(), MissionState::Complete);
+    assert!(!w.snapshot().armed() && w.snapshot().landed() == LandedState::OnGround);
     // Position items passed within their acceptance radius (3 m), by the true position.
     assert!(closest(&f.track, Vector3::new(120.0, 0.0, -40.0)) < 3.0 + 1.0);
     assert!(closest(&f.track, Vector3::new(120.0, 120.0, -40.0)) < 3.0 + 1.0);
@@ -165,11 +165,11 @@ fn qgroundcontrol_order_starts_the_mission_on_arming() {
         base_mode: MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
     });
     send(&mut w, set_mode);
-    assert_eq!(w.state().mode, FlightMode::Mission);
+    assert_eq!(w.snapshot().mode(), FlightMode::Mission);
     assert_eq!(arm(&mut w), Some(MavResult::MAV_RESULT_ACCEPTED));
     let f = fly(&mut w, 900);
     assert_eq!(f.reached, vec![0, 1, 2, 3, 4]);
-    assert!(!w.state().armed);
+    assert!(!w.snapshot().armed());
 }
 
 fn zone_across_route() -> Vec<MissionItem> {
@@ -255,7 +255,7 @@ fn arming_inside_a_zone_is_refused() {
             .collect();
     let mut w = world(store(vec![], around_home));
     assert_eq!(arm(&mut w), Some(MavResult::MAV_RESULT_DENIED));
-    assert!(!w.state().armed);
+    assert!(!w.snapshot().armed());
 }
 
 #[test]
@@ -287,12 +287,12 @@ fn a_hold_waypoint_turns_to_its_yaw() {
     mission_mode(&mut w);
     let mut out = Vec::new();
     let mut best_err_deg = f64::INFINITY;
-    while w.now() < SimTime(600_000_000) && w.state().armed {
+    while w.now() < SimTime(600_000_000) && w.snapshot().armed() {
         w.advance(w.now() + SimDuration::from_millis(100), &mut out);
         out.clear();
-        let near = (w.true_pos_ned_m() - Vector3::new(100.0, 0.0, -40.0)).norm() < 3.0;
+        let near = (w.vehicle().true_pos_ned_m() - Vector3::new(100.0, 0.0, -40.0)).norm() < 3.0;
         if near {
-            let yaw = w.state().yaw_rad().to_degrees();
+            let yaw = w.snapshot().yaw_rad().to_degrees();
             best_err_deg = best_err_deg.min((yaw - 90.0).abs());
         }
     }
@@ -306,7 +306,7 @@ fn qgroundcontrol_pause_holds_in_place_and_resume_finishes() {
     mission_mode(&mut w);
     let mut out = Vec::new();
     // Fly until the first waypoint is behind us, then pause as QGroundControl does.
-    while w.now() < SimTime(300_000_000) && w.state().mission_seq < 3 {
+    while w.now() < SimTime(300_000_000) && w.snapshot().mission_seq() < 3 {
         w.advance(w.now() + SimDuration::from_millis(100), &mut out);
         out.clear();
     }
@@ -314,17 +314,17 @@ fn qgroundcontrol_pause_holds_in_place_and_resume_finishes() {
     let pause =
         command_long(MavCmd::MAV_CMD_DO_REPOSITION, ME, [-1.0, 1.0, 0.0, nan, nan, nan, nan]);
     assert_eq!(ack_of(&send(&mut w, pause)), Some(MavResult::MAV_RESULT_ACCEPTED));
-    assert_eq!(w.state().mode, FlightMode::Hold);
-    assert_eq!(w.state().mission_state, MissionState::Paused);
+    assert_eq!(w.snapshot().mode(), FlightMode::Hold);
+    assert_eq!(w.snapshot().mission_state(), MissionState::Paused);
     let t_pause = w.now();
     w.advance(t_pause + SimDuration::from_secs(5), &mut out);
-    let at = w.true_pos_ned_m();
+    let at = w.vehicle().true_pos_ned_m();
     w.advance(t_pause + SimDuration::from_secs(20), &mut out);
     out.clear();
-    assert!((w.true_pos_ned_m() - at).norm() < 3.0, "holds where it paused");
+    assert!((w.vehicle().true_pos_ned_m() - at).norm() < 3.0, "holds where it paused");
     // Resume (MAVSDK start_mission / QGC "continue"): the rest of the mission is flown.
     assert_eq!(mission_mode(&mut w), Some(MavResult::MAV_RESULT_ACCEPTED));
     let f = fly(&mut w, 900);
     assert!(f.reached.contains(&4), "the mission finished after the resume: {:?}", f.reached);
-    assert!(!w.state().armed);
+    assert!(!w.snapshot().armed());
 }

@@ -10,15 +10,15 @@ use hexpilot::params::ParamStore;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::{DecodeStats, Encoder, decode_datagram};
 use hexpilot::protocol::command::command_long;
-use hexpilot::sim::outbound::LinkId;
-use hexpilot::sim::world::{SimWorld, WorldConfig};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::SimDuration;
+use hexpilot::world::outbound::LinkId;
+use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
 use proptest::prelude::*;
 
-fn world() -> SimWorld {
-    SimWorld::new(WorldConfig {
+fn world() -> World {
+    World::new(WorldConfig {
         own: MavId { system_id: 1, component_id: 1 },
         home: GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 },
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],

@@ -4,8 +4,6 @@
 use super::run::DEFAULT_PARAMS;
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
-use hexpilot::flight::config::FlightConfig;
-use hexpilot::flight::path::{LegEnd, ref_path};
 use hexpilot::geo::LocalFrame;
 use hexpilot::mission_file::MissionFile;
 use hexpilot::params::ParamStore;
@@ -14,6 +12,8 @@ use hexpilot::planner::route::{plan_items, route_from_items};
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
 use hexpilot::smoothing::cli::{SmoothJob, write_outputs};
 use hexpilot::smoothing::geometry::circle_polygon;
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::path::{LegEnd, ref_path};
 use nalgebra::Vector3;
 use std::path::{Path, PathBuf};
 
@@ -69,7 +69,7 @@ pub fn zone_outlines(zones: &[ZoneNe]) -> Vec<Vec<(f64, f64)>> {
 /// `hexpilot smooth`.
 pub fn smooth(args: FileJobArgs) -> Result<()> {
     let params = params_from(&args.params)?;
-    let cfg = FlightConfig::from_params(&params);
+    let cfg = VehicleConfig::from_params(&params);
     let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
     let fail = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", args.file.display());
     let route = route_from_items(&file.items, &file.home).map_err(|e| fail(&e))?;

@@ -8,7 +8,6 @@ use super::run::DEFAULT_PARAMS;
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use hexpilot::geo::LocalFrame;
-use hexpilot::link::tlog::TlogWriter;
 use hexpilot::mission::fence::Fence;
 use hexpilot::mission::item::MissionKind;
 use hexpilot::mission::store::MissionStore;
@@ -17,12 +16,13 @@ use hexpilot::planner::zones::ZoneNe;
 use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::{Decoded, Encoder};
 use hexpilot::protocol::command::command_long;
-use hexpilot::sim::outbound::{LinkId, Outbound, Payload};
-use hexpilot::sim::upload_check::zone_containing;
-use hexpilot::sim::world::{SimWorld, WorldConfig};
+use hexpilot::runtime::tlog::TlogWriter;
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::MissionState;
+use hexpilot::vehicle::zones::zone_containing;
+use hexpilot::world::outbound::{LinkId, Outbound, Payload};
+use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult};
 use nalgebra::Vector3;
 use std::io::BufWriter;
@@ -86,7 +86,7 @@ fn command(cmd: MavCmd, p: [f32; 7]) -> Decoded {
 }
 
 /// The world for a mission file: its home, items and fence, one link for telemetry.
-fn world_for(file: &MissionFile, params: hexpilot::params::ParamStore) -> Result<SimWorld> {
+fn world_for(file: &MissionFile, params: hexpilot::params::ParamStore) -> Result<World> {
     let mut missions = MissionStore::new();
     missions
         .replace(MissionKind::Fence, file.fence_items.clone())
@@ -94,7 +94,7 @@ fn world_for(file: &MissionFile, params: hexpilot::params::ParamStore) -> Result
     missions
         .replace(MissionKind::Mission, file.items.clone())
         .map_err(|e| anyhow!("mission: {e}"))?;
-    Ok(SimWorld::new(WorldConfig {
+    Ok(World::new(WorldConfig {
         own: MavId { system_id: 1, component_id: 1 },
         home: file.home,
         links: vec![LinkProfile::Normal],
@@ -115,14 +115,15 @@ pub fn fly(args: FlyArgs) -> Result<()> {
     let params = params_from(&args.params)?;
     let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
     let world = world_for(&file, params)?;
-    let mut run = Flight::new(world, &file, &args)?;
+    let mut run = FlyRun::new(world, &file, &args)?;
     run.start()?;
     let report = run.fly(pace, args.max_sim_s);
     run.finish(report, &args)
 }
 
-struct Flight {
-    world: SimWorld,
+/// One headless run: the world, what it is checked against, and what it reported.
+struct FlyRun {
+    world: World,
     frame: LocalFrame,
     fence: Fence,
     encoder: Encoder,
@@ -133,8 +134,8 @@ struct Flight {
     waypoints_ne: Vec<(f64, f64)>,
 }
 
-impl Flight {
-    fn new(world: SimWorld, file: &MissionFile, args: &FlyArgs) -> Result<Self> {
+impl FlyRun {
+    fn new(world: World, file: &MissionFile, args: &FlyArgs) -> Result<Self> {
         let frame = LocalFrame::new(file.home);
         let tlog = match &args.tlog {
             Some(p) => Some(TlogWriter::new(
@@ -228,20 +229,21 @@ impl Flight {
     fn fly(&mut self, pace: Option<f64>, max_sim_s: f64) -> Report {
         let wall0 = Instant::now();
         let limit = SimTime::ZERO + SimDuration::from_secs_f64(max_sim_s);
-        let mut last = self.world.true_pos_ned_m();
+        let mut last = self.world.vehicle().true_pos_ned_m();
         let mut returning = false;
         while self.world.now() < limit {
             let next = self.world.now() + CHUNK;
             self.world.advance(next, &mut self.out);
             self.drain();
-            let p = self.world.true_pos_ned_m();
+            let p = self.world.vehicle().true_pos_ned_m();
             self.observe(p, &mut last);
-            let st = self.world.state();
-            if st.mission_state == MissionState::Complete && !st.armed {
+            let st = self.world.snapshot();
+            let complete = st.mission_state() == MissionState::Complete;
+            if complete && !st.armed() {
                 self.report.completed = true;
                 break;
             }
-            if st.mission_state == MissionState::Complete && !returning {
+            if complete && !returning {
                 // The mission ended in the air: return and land, as the MAVSDK example does.
                 returning = true;
                 let nan = f32::NAN;
@@ -258,7 +260,7 @@ impl Flight {
         let wall_s = wall0.elapsed().as_secs_f64();
         let sim_s = self.world.now().as_secs_f64();
         Report {
-            max_cross_track_m: self.world.max_cross_track_m(),
+            max_cross_track_m: self.world.vehicle().max_cross_track_m(),
             sim_s,
             wall_s,
             speedup: sim_s / wall_s.max(1e-9),

@@ -3,16 +3,16 @@
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use hexpilot::geo::GeoPoint;
-use hexpilot::link::tlog::TlogWriter;
-use hexpilot::link::udp::UdpLink;
 use hexpilot::mission::persist;
 use hexpilot::mission::store::MissionStore;
 use hexpilot::params::ParamStore;
 use hexpilot::protocol::MavId;
-use hexpilot::sim::clock::Pacing;
-use hexpilot::sim::runner::Runner;
-use hexpilot::sim::world::{SimWorld, WorldConfig};
+use hexpilot::runtime::clock::Pacing;
+use hexpilot::runtime::runner::Runner;
+use hexpilot::runtime::tlog::TlogWriter;
+use hexpilot::runtime::udp::UdpLink;
 use hexpilot::telemetry::scheduler::LinkProfile;
+use hexpilot::world::{World, WorldConfig};
 use std::io::BufWriter;
 use std::net::{IpAddr, SocketAddr};
 use std::path::{Path, PathBuf};
@@ -140,7 +140,7 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
     let state_dir = args.state_dir.clone().unwrap_or_else(|| PathBuf::from(format!("state/{n}")));
     let params = load_params(&args.params, &state_dir)?;
-    let world = SimWorld::new(WorldConfig {
+    let world = World::new(WorldConfig {
         own,
         home,
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],

@@ -2,15 +2,15 @@
 //! (height → collective, vx and vy → cyclic, yaw → tail rotor), paper §3.1–3.2.
 //!
 //! Every loop takes an explicit `dt` and returns its terms. Stabiliser and velocity loops are
-//! combined in cascade on the cyclic (see [`flight`]); the [`mixer`] inverts the airframe model
+//! combined in cascade on the cyclic (see [`cascade`]); the [`mixer`] inverts the airframe model
 //! to turn commanded accelerations into actuator fractions.
 
-pub mod flight;
+pub mod cascade;
 pub mod gains;
 pub mod mixer;
 pub mod pid;
 
-pub use flight::{ControlTerms, FlightController, Setpoint, wrap_angle_rad};
+pub use cascade::{CascadeController, ControlTerms, Setpoint, wrap_angle_rad};
 pub use gains::{Gains, GuidanceGains};
 pub use pid::{Pid, PidGains, PidOutput};
 

@@ -8,8 +8,8 @@
 //! [`sub_seed`]: super::rng::sub_seed
 
 use super::integrator::rotation_exp;
+use super::physics_config::PhysicsConfig;
 use super::rng::{GaussMarkov, NoiseStream};
-use super::sim_config::SimConfig;
 use super::state::{Actuators, RigidBodyState};
 use nalgebra::Vector3;
 
@@ -48,7 +48,7 @@ pub struct Disturbances {
 
 impl Disturbances {
     /// Generators for `cfg` with random seed `seed`, stepped every `dt_s` seconds.
-    pub fn new(cfg: &SimConfig, seed: u64, dt_s: f64) -> Self {
+    pub fn new(cfg: &PhysicsConfig, seed: u64, dt_s: f64) -> Self {
         let on = cfg.disturbances_on;
         let (s, c) = cfg.wind_from_rad.sin_cos();
         let g = cfg.gust_std_mps;

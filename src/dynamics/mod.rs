@@ -10,7 +10,8 @@
 //! Pipeline of one [`HeliModel::step`]: actuators → rotor spool → wrench (lift, cyclic, tail,
 //! torque reaction, drag, gravity) → semi-implicit Euler → quaternion renormalisation → ground
 //! contact. Disturbances (wind, sensor noise, actuator bias/delay) live in [`disturbance`] and are
-//! applied by the closed-loop simulator around the model, never inside it.
+//! applied by the closed-loop helicopter (`crate::vehicle::helicopter`) around the model, never
+//! inside it.
 
 pub mod aero;
 pub mod airframe;
@@ -20,14 +21,14 @@ pub mod ground;
 pub mod integrator;
 pub mod model;
 pub(crate) mod param_lookup;
+pub mod physics_config;
 pub mod rng;
-pub mod sim_config;
 pub mod state;
 
 pub use airframe::{Airframe, RotorCoefficients};
 pub use disturbance::Disturbances;
 pub use model::HeliModel;
-pub use sim_config::SimConfig;
+pub use physics_config::PhysicsConfig;
 pub use state::{Actuators, RigidBodyState};
 
 /// Standard gravity, m/s² (ISO 80000-3 / CGPM 1901 conventional value).

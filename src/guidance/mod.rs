@@ -1,18 +1,16 @@
-//! Guidance: turns a [`Command`] (hold, climb, follow a time-parameterised path, land) into
-//! controller setpoints, and [`HeliSim`], the closed-loop simulated helicopter (model +
-//! disturbances + controllers + guidance) stepped at a fixed physics rate.
+//! Guidance: turns a [`Directive`] (hold, climb, follow a time-parameterised path, land) into
+//! controller setpoints. The closed-loop helicopter that flies directives is
+//! `crate::vehicle::helicopter::Helicopter`.
 
-pub mod command;
+pub mod directive;
 pub mod follower;
 pub mod path;
 pub mod profile;
-pub mod vehicle_sim;
 
-pub use command::Command;
+pub use directive::Directive;
 pub use follower::{PathFollower, PathStatus};
 pub use path::{RefPath, RefPoint};
 pub use profile::{ProfileSpec, trapezoid_path};
-pub use vehicle_sim::{GuidanceProgress, HeliSim, SimError};
 
 /// Why a reference path was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]

@@ -13,9 +13,10 @@ pub mod svg;
 pub mod traj_json;
 
 use crate::control::Gains;
-use crate::dynamics::{Airframe, SimConfig};
-use crate::guidance::{Command, HeliSim, RefPath};
+use crate::dynamics::{Airframe, PhysicsConfig};
+use crate::guidance::{Directive, RefPath};
 use crate::time::SimTime;
+use crate::vehicle::helicopter::Helicopter;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// One sample of the smoothed trajectory.
@@ -66,7 +67,7 @@ pub enum SmoothError {
     },
     /// The closed loop failed.
     #[error("smoothing failed: {0}")]
-    Sim(#[from] crate::guidance::SimError),
+    Sim(#[from] crate::vehicle::helicopter::StepError),
     /// Writing an output failed.
     #[error("could not write {path}: {reason}; check the directory exists and is writable")]
     Write {
@@ -88,39 +89,40 @@ pub fn smooth(
         return Err(SmoothError::BadStep { step_s });
     }
     let step_us = (step_s * 1e6).round() as u64;
-    let cfg = SimConfig {
+    let cfg = PhysicsConfig {
         physics_rate_hz: (1e6 / step_us as f64).round().max(1.0) as u32,
-        ..SimConfig::calm()
+        ..PhysicsConfig::calm()
     };
     let start = path.points()[0].pos_ned_m;
-    let mut sim = HeliSim::new(*airframe, *gains, cfg, 0, start);
+    let mut sim = Helicopter::new(*airframe, *gains, cfg, 0, start);
     sim.spin_up();
-    let cmd = Command::FollowPath { path, start: SimTime::ZERO };
+    let cmd = Directive::FollowPath { path, start: SimTime::ZERO };
     let limit_s = 2.0 * path.duration_s() + 120.0;
     let max_steps = (limit_s / sim.physics_step_us() as f64 * 1e6).ceil() as usize;
     let mut samples = Vec::with_capacity(max_steps.min(4_000_000) / 2 + 16);
     let mut max_dev: f64 = 0.0;
-    samples.push(sample(&sim, path, &mut max_dev));
+    let mut t = SimTime::ZERO;
+    samples.push(sample(&sim, t, path, &mut max_dev));
     let mut finished = false;
     for _ in 0..max_steps {
-        sim.step_n(&cmd, 1)?;
-        samples.push(sample(&sim, path, &mut max_dev));
+        t = sim.step_n(&cmd, t, 1)?;
+        samples.push(sample(&sim, t, path, &mut max_dev));
         if sim.progress().path.finished {
             finished = true;
             break;
         }
     }
-    let duration_s = sim.now().as_secs_f64();
+    let duration_s = t.as_secs_f64();
     Ok(SmoothResult { samples, max_cross_track_m: max_dev, duration_s, finished })
 }
 
-fn sample(sim: &HeliSim, path: &RefPath, max_dev: &mut f64) -> TrajSample {
+fn sample(sim: &Helicopter, t: SimTime, path: &RefPath, max_dev: &mut f64) -> TrajSample {
     let s = sim.true_state();
     let target = sim.progress().path.target_index;
     let dev = geometry::distance_to_path_near(path, target, &s.pos_ned_m);
     *max_dev = max_dev.max(dev);
     TrajSample {
-        t_s: sim.now().as_secs_f64(),
+        t_s: t.as_secs_f64(),
         pos_ned_m: s.pos_ned_m,
         vel_ned_mps: s.vel_ned_mps,
         att_frd_to_ned: s.att_frd_to_ned,

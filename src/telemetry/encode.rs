@@ -1,4 +1,4 @@
-//! `VehicleState` → MAVLink messages. Every field is set explicitly (the generated `Default`
+//! A vehicle [`Snapshot`] → MAVLink messages. Every field is set explicitly (the generated `Default`
 //! is not zero for flag fields). All unit conversions go through `protocol::convert`.
 
 use super::scheduler::Stream;
@@ -8,7 +8,7 @@ use crate::protocol::convert::{
     rad_to_deg_heading_i16, v_to_mv,
 };
 use crate::time::SimTime;
-use crate::vehicle::{LandedState, MissionState as VehMissionState, VehicleState};
+use crate::vehicle::{FlightMode, LandedState, MissionState as VehMissionState, Snapshot};
 use mavlink::dialects::common::*;
 
 /// Sensors reported present, enabled and healthy: gyro, accel, mag, baro, GPS, pre-arm check
@@ -19,7 +19,7 @@ pub const SENSORS_OK: u32 = 0x1000_002F | 0x0200_0000;
 pub const FLIGHT_SW_VERSION: u32 = 0x010F_00FF;
 
 /// The encoder for one stream.
-pub fn encode(stream: Stream, v: &VehicleState, now: SimTime) -> MavMessage {
+pub fn encode(stream: Stream, v: &Snapshot<'_>, now: SimTime) -> MavMessage {
     match stream {
         Stream::Heartbeat => heartbeat(v),
         Stream::SysStatus => sys_status(v),
@@ -37,20 +37,20 @@ pub fn encode(stream: Stream, v: &VehicleState, now: SimTime) -> MavMessage {
 }
 
 /// HEARTBEAT with PX4 base/custom mode (checklist §9).
-pub fn heartbeat(v: &VehicleState) -> MavMessage {
+pub fn heartbeat(v: &Snapshot<'_>) -> MavMessage {
     let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED
         | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
-    if v.armed {
+    if v.armed() {
         base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
     }
     MavMessage::HEARTBEAT(HEARTBEAT_DATA {
-        custom_mode: v.mode.px4_custom_mode(),
+        custom_mode: v.mode().px4_custom_mode(),
         mavtype: MavType::MAV_TYPE_HELICOPTER,
         autopilot: MavAutopilot::MAV_AUTOPILOT_PX4,
         base_mode: base,
-        system_status: if v.armed {
+        system_status: if v.armed() {
             MavState::MAV_STATE_ACTIVE
         } else {
             MavState::MAV_STATE_STANDBY
@@ -59,15 +59,15 @@ pub fn heartbeat(v: &VehicleState) -> MavMessage {
     })
 }
 
-fn sys_status(v: &VehicleState) -> MavMessage {
+fn sys_status(v: &Snapshot<'_>) -> MavMessage {
     let sensors = MavSysStatusSensor::from_bits_truncate(SENSORS_OK);
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
         onboard_control_sensors_present: sensors,
         onboard_control_sensors_enabled: sensors,
         onboard_control_sensors_health: sensors,
         load: 0,
-        voltage_battery: v_to_mv(v.battery_voltage_v),
-        current_battery: a_to_ca(v.battery_current_a),
+        voltage_battery: v_to_mv(v.battery_voltage_v()),
+        current_battery: a_to_ca(v.battery_current_a()),
         drop_rate_comm: 0,
         errors_comm: 0,
         errors_count1: 0,
@@ -81,14 +81,14 @@ fn sys_status(v: &VehicleState) -> MavMessage {
     })
 }
 
-fn battery_pct(v: &VehicleState) -> i8 {
-    (v.battery_remaining_frac * 100.0).round().clamp(0.0, 100.0) as i8
+fn battery_pct(v: &Snapshot<'_>) -> i8 {
+    (v.battery_remaining_frac() * 100.0).round().clamp(0.0, 100.0) as i8
 }
 
-fn extended_sys_state(v: &VehicleState) -> MavMessage {
+fn extended_sys_state(v: &Snapshot<'_>) -> MavMessage {
     MavMessage::EXTENDED_SYS_STATE(EXTENDED_SYS_STATE_DATA {
         vtol_state: MavVtolState::MAV_VTOL_STATE_UNDEFINED,
-        landed_state: match v.landed {
+        landed_state: match v.landed() {
             LandedState::OnGround => MavLandedState::MAV_LANDED_STATE_ON_GROUND,
             LandedState::TakingOff => MavLandedState::MAV_LANDED_STATE_TAKEOFF,
             LandedState::InAir => MavLandedState::MAV_LANDED_STATE_IN_AIR,
@@ -97,17 +97,17 @@ fn extended_sys_state(v: &VehicleState) -> MavMessage {
     })
 }
 
-fn geo_now(v: &VehicleState) -> crate::geo::GeoPoint {
-    crate::geo::LocalFrame::new(v.home).to_geo(v.pos_ned_m)
+fn geo_now(v: &Snapshot<'_>) -> crate::geo::GeoPoint {
+    crate::geo::LocalFrame::new(v.home()).to_geo(v.pos_ned_m())
 }
 
-fn ground_speed_mps(v: &VehicleState) -> f64 {
-    v.vel_ned_mps.x.hypot(v.vel_ned_mps.y)
+fn ground_speed_mps(v: &Snapshot<'_>) -> f64 {
+    v.vel_ned_mps().x.hypot(v.vel_ned_mps().y)
 }
 
-fn gps_raw_int(v: &VehicleState, now: SimTime) -> MavMessage {
+fn gps_raw_int(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
     let p = geo_now(v);
-    let cog = v.vel_ned_mps.y.atan2(v.vel_ned_mps.x);
+    let cog = v.vel_ned_mps().y.atan2(v.vel_ned_mps().x);
     MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
         time_usec: now.as_micros(),
         lat: deg_to_e7(p.lat_deg),
@@ -128,11 +128,11 @@ fn gps_raw_int(v: &VehicleState, now: SimTime) -> MavMessage {
     })
 }
 
-fn home_position(v: &VehicleState, now: SimTime) -> MavMessage {
+fn home_position(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
     MavMessage::HOME_POSITION(HOME_POSITION_DATA {
-        latitude: deg_to_e7(v.home.lat_deg),
-        longitude: deg_to_e7(v.home.lon_deg),
-        altitude: m_to_mm(v.home.alt_amsl_m),
+        latitude: deg_to_e7(v.home().lat_deg),
+        longitude: deg_to_e7(v.home().lon_deg),
+        altitude: m_to_mm(v.home().alt_amsl_m),
         x: 0.0,
         y: 0.0,
         z: 0.0,
@@ -144,7 +144,7 @@ fn home_position(v: &VehicleState, now: SimTime) -> MavMessage {
     })
 }
 
-fn global_position_int(v: &VehicleState, now: SimTime) -> MavMessage {
+fn global_position_int(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
     let p = geo_now(v);
     MavMessage::GLOBAL_POSITION_INT(GLOBAL_POSITION_INT_DATA {
         time_boot_ms: now.time_boot_ms(),
@@ -152,74 +152,75 @@ fn global_position_int(v: &VehicleState, now: SimTime) -> MavMessage {
         lon: deg_to_e7(p.lon_deg),
         alt: m_to_mm(p.alt_amsl_m),
         relative_alt: m_to_mm(v.alt_rel_m()),
-        vx: mps_to_cmps_i16(v.vel_ned_mps.x),
-        vy: mps_to_cmps_i16(v.vel_ned_mps.y),
-        vz: mps_to_cmps_i16(v.vel_ned_mps.z),
+        vx: mps_to_cmps_i16(v.vel_ned_mps().x),
+        vy: mps_to_cmps_i16(v.vel_ned_mps().y),
+        vz: mps_to_cmps_i16(v.vel_ned_mps().z),
         hdg: rad_to_cdeg_heading(v.yaw_rad()),
     })
 }
 
-fn local_position_ned(v: &VehicleState, now: SimTime) -> MavMessage {
+fn local_position_ned(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
     MavMessage::LOCAL_POSITION_NED(LOCAL_POSITION_NED_DATA {
         time_boot_ms: now.time_boot_ms(),
-        x: v.pos_ned_m.x as f32,
-        y: v.pos_ned_m.y as f32,
-        z: v.pos_ned_m.z as f32,
-        vx: v.vel_ned_mps.x as f32,
-        vy: v.vel_ned_mps.y as f32,
-        vz: v.vel_ned_mps.z as f32,
+        x: v.pos_ned_m().x as f32,
+        y: v.pos_ned_m().y as f32,
+        z: v.pos_ned_m().z as f32,
+        vx: v.vel_ned_mps().x as f32,
+        vy: v.vel_ned_mps().y as f32,
+        vz: v.vel_ned_mps().z as f32,
     })
 }
 
-fn attitude(v: &VehicleState, now: SimTime) -> MavMessage {
-    let (roll, pitch, yaw) = v.att_frd_to_ned.euler_angles();
+fn attitude(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
+    let (roll, pitch, yaw) = v.att_frd_to_ned().euler_angles();
     MavMessage::ATTITUDE(ATTITUDE_DATA {
         time_boot_ms: now.time_boot_ms(),
         roll: roll as f32,
         pitch: pitch as f32,
         yaw: yaw as f32,
-        rollspeed: v.rate_frd_radps.x as f32,
-        pitchspeed: v.rate_frd_radps.y as f32,
-        yawspeed: v.rate_frd_radps.z as f32,
+        rollspeed: v.rate_frd_radps().x as f32,
+        pitchspeed: v.rate_frd_radps().y as f32,
+        yawspeed: v.rate_frd_radps().z as f32,
     })
 }
 
-fn attitude_quaternion(v: &VehicleState, now: SimTime) -> MavMessage {
-    let q = v.att_frd_to_ned.quaternion();
+fn attitude_quaternion(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
+    let att = v.att_frd_to_ned();
+    let q = att.quaternion();
     MavMessage::ATTITUDE_QUATERNION(ATTITUDE_QUATERNION_DATA {
         time_boot_ms: now.time_boot_ms(),
         q1: q.w as f32,
         q2: q.i as f32,
         q3: q.j as f32,
         q4: q.k as f32,
-        rollspeed: v.rate_frd_radps.x as f32,
-        pitchspeed: v.rate_frd_radps.y as f32,
-        yawspeed: v.rate_frd_radps.z as f32,
+        rollspeed: v.rate_frd_radps().x as f32,
+        pitchspeed: v.rate_frd_radps().y as f32,
+        yawspeed: v.rate_frd_radps().z as f32,
         repr_offset_q: [0.0; 4],
     })
 }
 
-fn vfr_hud(v: &VehicleState) -> MavMessage {
+fn vfr_hud(v: &Snapshot<'_>) -> MavMessage {
     let p = geo_now(v);
     MavMessage::VFR_HUD(VFR_HUD_DATA {
         airspeed: ground_speed_mps(v) as f32,
         groundspeed: ground_speed_mps(v) as f32,
         alt: p.alt_amsl_m as f32,
-        climb: (-v.vel_ned_mps.z) as f32,
+        climb: (-v.vel_ned_mps().z) as f32,
         heading: rad_to_deg_heading_i16(v.yaw_rad()),
-        throttle: (v.throttle_frac * 100.0).round().clamp(0.0, 100.0) as u16,
+        throttle: (v.throttle_frac() * 100.0).round().clamp(0.0, 100.0) as u16,
     })
 }
 
-fn battery_status(v: &VehicleState) -> MavMessage {
+fn battery_status(v: &Snapshot<'_>) -> MavMessage {
     let mut voltages = [u16::MAX; 10];
-    voltages[0] = v_to_mv(v.battery_voltage_v);
+    voltages[0] = v_to_mv(v.battery_voltage_v());
     MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-        current_consumed: v.battery_consumed_mah.round() as i32,
+        current_consumed: v.battery_consumed_mah().round() as i32,
         energy_consumed: -1,
         temperature: i16::MAX,
         voltages,
-        current_battery: a_to_ca(v.battery_current_a),
+        current_battery: a_to_ca(v.battery_current_a()),
         id: 0,
         battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
         mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
@@ -233,18 +234,18 @@ fn battery_status(v: &VehicleState) -> MavMessage {
 }
 
 /// MISSION_CURRENT with `mission_state` (MAVSDK's `is_mission_finished` reads it).
-pub fn mission_current(v: &VehicleState) -> MavMessage {
+pub fn mission_current(v: &Snapshot<'_>) -> MavMessage {
     MavMessage::MISSION_CURRENT(MISSION_CURRENT_DATA {
-        seq: v.mission_seq,
-        total: if v.mission_total == 0 { u16::MAX } else { v.mission_total },
-        mission_state: match v.mission_state {
+        seq: v.mission_seq(),
+        total: if v.mission_total() == 0 { u16::MAX } else { v.mission_total() },
+        mission_state: match v.mission_state() {
             VehMissionState::NoMission => MissionState::MISSION_STATE_NO_MISSION,
             VehMissionState::NotStarted => MissionState::MISSION_STATE_NOT_STARTED,
             VehMissionState::Active => MissionState::MISSION_STATE_ACTIVE,
             VehMissionState::Paused => MissionState::MISSION_STATE_PAUSED,
             VehMissionState::Complete => MissionState::MISSION_STATE_COMPLETE,
         },
-        mission_mode: u8::from(v.mode == crate::vehicle::FlightMode::Mission),
+        mission_mode: u8::from(v.mode() == FlightMode::Mission),
         mission_id: 0,
         fence_id: 0,
         rally_points_id: 0,
@@ -343,41 +344,62 @@ pub fn statustext_chunks(severity: MavSeverity, text: &str, id: u16) -> Vec<MavM
 mod tests {
     use super::*;
     use crate::geo::GeoPoint;
-    use crate::vehicle::FlightMode;
+    use crate::mission::store::MissionStore;
+    use crate::params::ParamStore;
+    use crate::time::SimDuration;
+    use crate::vehicle::config::VehicleConfig;
+    use crate::vehicle::{LOGIC_TICK, Vehicle};
 
-    fn state() -> VehicleState {
-        VehicleState::on_ground_at(GeoPoint { lat_deg: 58.39, lon_deg: 15.57, alt_amsl_m: 90.0 })
+    const HOME: GeoPoint = GeoPoint { lat_deg: 58.39, lon_deg: 15.57, alt_amsl_m: 90.0 };
+
+    fn vehicle() -> Vehicle {
+        let params = ParamStore::from_embedded().expect("embedded parameters");
+        Vehicle::new(VehicleConfig::from_params(&params), HOME)
     }
 
     #[test]
     fn heartbeat_is_px4_helicopter_and_tracks_arming() {
-        let mut v = state();
-        v.mode = FlightMode::Mission;
-        let MavMessage::HEARTBEAT(h) = heartbeat(&v) else { panic!("not a heartbeat") };
+        let missions = MissionStore::new();
+        let mut v = vehicle();
+        v.set_mode(FlightMode::Mission, &missions, SimTime::ZERO).expect("mode");
+        let MavMessage::HEARTBEAT(h) = heartbeat(&v.snapshot(&missions)) else {
+            panic!("not a heartbeat")
+        };
         assert_eq!(h.autopilot, MavAutopilot::MAV_AUTOPILOT_PX4);
         assert_eq!(h.mavtype, MavType::MAV_TYPE_HELICOPTER);
         assert_eq!(h.custom_mode, 67_371_008);
         assert!(!h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
         assert_eq!(h.system_status, MavState::MAV_STATE_STANDBY);
-        v.armed = true;
-        let MavMessage::HEARTBEAT(h) = heartbeat(&v) else { panic!("not a heartbeat") };
+        v.set_mode(FlightMode::Hold, &missions, SimTime::ZERO).expect("hold");
+        v.arm(false, &missions, SimTime::ZERO).expect("arm");
+        let MavMessage::HEARTBEAT(h) = heartbeat(&v.snapshot(&missions)) else {
+            panic!("not a heartbeat")
+        };
         assert!(h.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED));
         assert_eq!(h.system_status, MavState::MAV_STATE_ACTIVE);
     }
 
     #[test]
-    fn global_position_follows_the_state() {
-        let mut v = state();
-        v.pos_ned_m = nalgebra::Vector3::new(111.0, 0.0, -50.0);
-        v.vel_ned_mps = nalgebra::Vector3::new(1.0, -2.0, 0.5);
-        let MavMessage::GLOBAL_POSITION_INT(g) = encode(Stream::GlobalPositionInt, &v, SimTime(0))
-        else {
+    fn global_position_follows_the_vehicle() {
+        let missions = MissionStore::new();
+        let mut v = vehicle();
+        v.takeoff(Some(HOME.alt_amsl_m + 50.0), &missions, SimTime::ZERO).expect("takeoff");
+        v.arm(false, &missions, SimTime::ZERO).expect("arm");
+        let mut t = SimTime::ZERO;
+        while t < SimTime::ZERO + SimDuration::from_secs(20) {
+            t += LOGIC_TICK;
+            v.tick(t);
+        }
+        let snap = v.snapshot(&missions);
+        let MavMessage::GLOBAL_POSITION_INT(g) = encode(Stream::GlobalPositionInt, &snap, t) else {
             panic!("wrong message")
         };
-        assert_eq!(g.relative_alt, 50_000);
-        assert_eq!(g.alt, 140_000);
-        assert!((g.lat - 583_910_000).abs() < 100, "{}", g.lat);
-        assert_eq!((g.vx, g.vy, g.vz), (100, -200, 50));
+        assert!(snap.alt_rel_m() > 10.0, "climbing: {} m", snap.alt_rel_m());
+        assert_eq!(g.relative_alt, m_to_mm(snap.alt_rel_m()));
+        assert!((g.alt - m_to_mm(HOME.alt_amsl_m + snap.alt_rel_m())).abs() <= 1, "{}", g.alt);
+        assert!((g.lat - 583_900_000).abs() < 2_000, "{}", g.lat);
+        assert_eq!(g.vz, mps_to_cmps_i16(snap.vel_ned_mps().z));
+        assert_eq!(g.time_boot_ms, 20_000);
     }
 
     #[test]

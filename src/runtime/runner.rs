@@ -3,12 +3,12 @@
 //! what the world returns. Between deadlines it sleeps (no busy loop).
 
 use super::clock::Pacing;
-use super::outbound::{Dest, LinkId, Outbound, Payload};
-use super::world::SimWorld;
-use crate::link::tlog::TlogWriter;
-use crate::link::udp::UdpLink;
+use super::tlog::TlogWriter;
+use super::udp::UdpLink;
 use crate::protocol::codec::{DecodeStats, Decoded, Encoder, decode_datagram};
 use crate::time::{SimDuration, SimTime};
+use crate::world::World;
+use crate::world::outbound::{Dest, LinkId, Outbound, Payload};
 use std::fs::File;
 use std::future::Future;
 use std::io::BufWriter;
@@ -44,7 +44,7 @@ pub struct RunStats {
 
 /// Everything the loop owns.
 pub struct Runner {
-    world: SimWorld,
+    world: World,
     links: Vec<UdpLink>,
     encoders: Vec<Encoder>,
     pacing: Pacing,
@@ -56,7 +56,7 @@ pub struct Runner {
 impl Runner {
     /// A runner over bound links.
     pub fn new(
-        world: SimWorld,
+        world: World,
         links: Vec<UdpLink>,
         pacing: Pacing,
         tlog: Option<TlogWriter<BufWriter<File>>>,

@@ -2,15 +2,15 @@
 //! component 1, addressed to the sender, at once (MAVSDK's byte-identical retries are answered
 //! the same way, so handlers are idempotent). NaN parameters mean "keep current".
 
+use super::World;
 use super::outbound::{Dest, LinkId, Outbound, Payload};
-use super::world::SimWorld;
 use crate::protocol::MavId;
 use crate::protocol::command::{CommandRequest, ack};
 use crate::telemetry::encode;
 use crate::telemetry::scheduler::Stream;
 use crate::time::SimTime;
-use crate::vehicle::FlightMode;
-use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult, MavSeverity};
+use crate::vehicle::{FlightMode, Outcome, Severity};
+use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult};
 
 /// MAV_CMD numbers handled here.
 mod id {
@@ -41,17 +41,17 @@ const MSG_PROTOCOL_VERSION: u32 = 300;
 const ARM_FORCE_MAGIC: f32 = 21196.0;
 
 /// A handler's verdict: the result and any messages to send after the ACK.
-pub(super) struct Verdict {
+struct Verdict {
     /// The ACK result.
-    pub(super) result: MavResult,
-    pub(super) after_ack: Vec<MavMessage>,
+    result: MavResult,
+    after_ack: Vec<MavMessage>,
 }
 
 impl Verdict {
-    pub(super) fn accepted() -> Self {
+    fn accepted() -> Self {
         Self { result: MavResult::MAV_RESULT_ACCEPTED, after_ack: Vec::new() }
     }
-    pub(super) fn with(result: MavResult) -> Self {
+    fn with(result: MavResult) -> Self {
         Self { result, after_ack: Vec::new() }
     }
     fn then(mut self, m: MavMessage) -> Self {
@@ -60,7 +60,7 @@ impl Verdict {
     }
 }
 
-impl SimWorld {
+impl World {
     /// Handles one command addressed to anyone; ignores those for other systems/components.
     pub(super) fn handle_command(
         &mut self,
@@ -110,13 +110,18 @@ impl SimWorld {
             id::MISSION_START => self.switch_mode(FlightMode::Mission, now, out),
             id::NAV_RETURN_TO_LAUNCH => self.switch_mode(FlightMode::Return, now, out),
             id::NAV_LAND => self.switch_mode(FlightMode::Land, now, out),
-            id::NAV_TAKEOFF => self.takeoff(req, now, out),
+            id::NAV_TAKEOFF => {
+                // param7 is an AMSL altitude (QGroundControl) or NaN (MAVSDK: MIS_TAKEOFF_ALT).
+                let alt_amsl_m = req.param(7).map(f64::from);
+                let r = self.vehicle.takeoff(alt_amsl_m, &self.missions, now);
+                self.verdict(r, out)
+            }
             id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
             id::DO_REPOSITION => self.reposition(req, now, out),
             id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
             id::PREFLIGHT_REBOOT_SHUTDOWN => {
                 self.say(
-                    MavSeverity::MAV_SEVERITY_WARNING,
+                    Severity::Warning,
                     "Reboot/shutdown: restart the hexpilot process instead",
                     out,
                 );
@@ -135,7 +140,7 @@ impl SimWorld {
             MSG_AUTOPILOT_VERSION => encode::autopilot_version(self.own),
             MSG_PROTOCOL_VERSION => encode::protocol_version(),
             _ => match Stream::from_message_id(id) {
-                Some(s) => encode::encode(s, &self.state, now),
+                Some(s) => encode::encode(s, &self.snapshot(), now),
                 None => return Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED),
             },
         };
@@ -188,7 +193,7 @@ impl SimWorld {
                 let text = format!(
                     "Mode {main}/{sub} not supported; use Hold, Mission, Return, Land, Takeoff"
                 );
-                self.say(MavSeverity::MAV_SEVERITY_WARNING, &text, out);
+                self.say(Severity::Warning, &text, out);
                 Verdict::with(MavResult::MAV_RESULT_DENIED)
             }
         }
@@ -203,11 +208,11 @@ impl SimWorld {
     ) {
         match FlightMode::from_px4_custom_mode(custom_mode) {
             Some(m) => {
-                self.switch_mode(m, now, out);
+                let _ = self.switch_mode(m, now, out);
             }
             None => {
                 let text = format!("SET_MODE custom_mode {custom_mode:#x} not supported");
-                self.say(MavSeverity::MAV_SEVERITY_WARNING, &text, out);
+                self.say(Severity::Warning, &text, out);
             }
         }
     }
@@ -220,9 +225,83 @@ impl SimWorld {
     ) -> Verdict {
         let force = req.param(2) == Some(ARM_FORCE_MAGIC);
         match req.param(1) {
-            Some(1.0) => self.arm(force, now, out),
-            Some(0.0) => self.disarm(force, now, out),
+            Some(1.0) => {
+                let r = self.vehicle.arm(force, &self.missions, now);
+                self.verdict(r, out)
+            }
+            Some(0.0) => {
+                let r = self.vehicle.disarm(force);
+                self.verdict(r, out)
+            }
             _ => Verdict::with(MavResult::MAV_RESULT_DENIED),
+        }
+    }
+
+    fn switch_mode(&mut self, mode: FlightMode, now: SimTime, out: &mut Vec<Outbound>) -> Verdict {
+        let r = self.vehicle.set_mode(mode, &self.missions, now);
+        self.verdict(r, out)
+    }
+
+    /// DO_SET_MISSION_CURRENT: param1 = seq. In flight, the mission is replanned from there.
+    fn set_mission_current(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        let ok = match req.param(1) {
+            Some(seq) if seq >= 0.0 && seq.fract() == 0.0 && seq < 65536.0 => {
+                self.missions.set_current(seq as u16)
+            }
+            _ => false,
+        };
+        if !ok {
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        }
+        out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.snapshot())));
+        let events = self.vehicle.replan(&self.missions, now);
+        self.apply_vehicle_events(events, out);
+        Verdict::accepted()
+    }
+
+    /// DO_REPOSITION (goto): lat/lon (NaN = here), param7 AMSL altitude (NaN = current);
+    /// param2 bit 0 switches to Hold, as MAVSDK and QGroundControl ask.
+    fn reposition(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        let alt_amsl_m = req.param(7).map(f64::from);
+        let r = self.vehicle.reposition(req.lat_lon_deg(), alt_amsl_m, &self.missions, now);
+        self.verdict(r, out)
+    }
+
+    /// DO_CHANGE_SPEED: param2 = ground speed, m/s (−1 or NaN = unchanged); replans a mission.
+    fn change_speed(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        let Some(v) = req.param(2).filter(|v| *v > 0.0) else {
+            return Verdict::accepted();
+        };
+        let r = self.vehicle.change_speed(f64::from(v), &self.missions, now);
+        self.verdict(r, out)
+    }
+
+    /// ACCEPTED with the vehicle's events sent, or DENIED with its reason as a STATUSTEXT.
+    fn verdict(&mut self, outcome: Outcome, out: &mut Vec<Outbound>) -> Verdict {
+        match outcome {
+            Ok(events) => {
+                self.apply_vehicle_events(events, out);
+                Verdict::accepted()
+            }
+            Err(refusal) => {
+                self.say(Severity::Critical, &refusal.0, out);
+                Verdict::with(MavResult::MAV_RESULT_DENIED)
+            }
         }
     }
 }

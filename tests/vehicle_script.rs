@@ -1,13 +1,13 @@
-//! The flight script built for a mission: every waypoint is the exact end of its leg, marks
+//! The script built for a mission: every waypoint is the exact end of its leg, marks
 //! report items in order, and the path never enters a no-flight zone.
 
-use hexpilot::flight::config::FlightConfig;
-use hexpilot::flight::ops::Op;
-use hexpilot::flight::script_builder::{BuildContext, mission_script};
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::fence::Fence;
 use hexpilot::mission::nav::{NavAction, NavPoint, NavStep};
 use hexpilot::params::ParamStore;
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::builder::{BuildContext, mission_script};
+use hexpilot::vehicle::script::ops::Op;
 use nalgebra::Vector3;
 
 const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
@@ -28,7 +28,7 @@ fn wp(frame: &LocalFrame, seq: u16, n: f64, e: f64, alt: f64) -> NavStep {
 #[test]
 fn each_leg_ends_exactly_at_its_waypoint() {
     let params = ParamStore::from_embedded().expect("params");
-    let cfg = FlightConfig::from_params(&params);
+    let cfg = VehicleConfig::from_params(&params);
     let frame = LocalFrame::new(HOME);
     let fence = Fence::default();
     let steps = vec![

@@ -1,11 +1,11 @@
-//! Simulation settings: physics rate, seed and every disturbance (the `HSIM_*` parameters).
+//! Physics settings: physics rate, seed and every disturbance (the `HSIM_*` parameters).
 
 use super::param_lookup::{deg_or, value_or};
 
-/// Physics rate and disturbance settings for simulation mode (smoothing uses none of the
+/// Physics rate and disturbance settings of the vehicle (smoothing uses none of the
 /// disturbances, only `smoothing_step_s`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SimConfig {
+pub struct PhysicsConfig {
     /// Physics (and control) rate, Hz. The step is rounded to whole microseconds.
     pub physics_rate_hz: u32,
     /// Seed for every random stream.
@@ -45,7 +45,7 @@ pub struct SimConfig {
     pub smoothing_step_s: f64,
 }
 
-impl Default for SimConfig {
+impl Default for PhysicsConfig {
     fn default() -> Self {
         Self {
             physics_rate_hz: 400,
@@ -70,7 +70,7 @@ impl Default for SimConfig {
     }
 }
 
-impl SimConfig {
+impl PhysicsConfig {
     /// The defaults with every disturbance off (hover and step tests, smoothing).
     pub fn calm() -> Self {
         Self { disturbances_on: false, ..Self::default() }
@@ -86,7 +86,7 @@ impl SimConfig {
         self.physics_step_us() as f64 * 1e-6
     }
 
-    /// Reads every `HSIM_*` parameter through `get`, falling back to [`SimConfig::default`].
+    /// Reads every `HSIM_*` parameter through `get`, falling back to [`PhysicsConfig::default`].
     pub fn from_lookup(get: &dyn Fn(&str) -> Option<f64>) -> Self {
         let d = Self::default();
         let v = |n: &str, x: f64| value_or(get, n, x);

@@ -52,7 +52,7 @@ pub struct ControlTerms {
 
 /// The six PIDs and the mixer for one airframe.
 #[derive(Debug, Clone)]
-pub struct FlightController {
+pub struct CascadeController {
     airframe: Airframe,
     coeffs: RotorCoefficients,
     tan_tilt_max: f64,
@@ -104,7 +104,7 @@ pub fn wrap_angle_rad(a: f64) -> f64 {
     if w <= -std::f64::consts::PI { w + std::f64::consts::TAU } else { w }
 }
 
-impl FlightController {
+impl CascadeController {
     /// Controllers with zero memory for `airframe` and `gains`.
     pub fn new(airframe: Airframe, gains: Gains) -> Self {
         Self {

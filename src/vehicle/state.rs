@@ -1,11 +1,5 @@
-//! The one vehicle-state struct every telemetry message is encoded from.
-//!
-//! The simulation owns one `VehicleState` per vehicle and updates it each tick from the
-//! dynamics model and the mode logic; telemetry encoders only read it. Frames: NED (north, east,
-//! down) relative to home, body FRD (forward, right, down).
-
-use crate::geo::GeoPoint;
-use nalgebra::{UnitQuaternion, Vector3};
+//! The vehicle's state vocabulary: flight modes (PX4's AUTO sub modes), landed state and
+//! mission progress.
 
 /// PX4 flight modes hexpilot reports (main mode 4 = AUTO, with these sub modes).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -105,77 +99,6 @@ pub enum MissionState {
     Paused,
     /// Finished.
     Complete,
-}
-
-/// Everything the link reports about the vehicle, in SI units.
-#[derive(Debug, Clone, PartialEq)]
-pub struct VehicleState {
-    /// Home position (origin of the NED frame).
-    pub home: GeoPoint,
-    /// Position relative to home, NED, m.
-    pub pos_ned_m: Vector3<f64>,
-    /// Velocity, NED, m/s.
-    pub vel_ned_mps: Vector3<f64>,
-    /// Attitude: rotation from body FRD to NED.
-    pub att_frd_to_ned: UnitQuaternion<f64>,
-    /// Body rates, FRD, rad/s.
-    pub rate_frd_radps: Vector3<f64>,
-    /// Main-rotor collective as a throttle fraction, 0..1.
-    pub throttle_frac: f64,
-    /// Whether the motors are armed.
-    pub armed: bool,
-    /// Current flight mode.
-    pub mode: FlightMode,
-    /// Landed state.
-    pub landed: LandedState,
-    /// Battery voltage, V.
-    pub battery_voltage_v: f64,
-    /// Battery current, A.
-    pub battery_current_a: f64,
-    /// Battery charge remaining, 0..1.
-    pub battery_remaining_frac: f64,
-    /// Charge consumed, mAh.
-    pub battery_consumed_mah: f64,
-    /// The current mission item seq.
-    pub mission_seq: u16,
-    /// Number of mission items stored.
-    pub mission_total: u16,
-    /// Mission execution state.
-    pub mission_state: MissionState,
-}
-
-impl VehicleState {
-    /// A vehicle standing disarmed on the ground at `home`, battery full.
-    pub fn on_ground_at(home: GeoPoint) -> Self {
-        Self {
-            home,
-            pos_ned_m: Vector3::zeros(),
-            vel_ned_mps: Vector3::zeros(),
-            att_frd_to_ned: UnitQuaternion::identity(),
-            rate_frd_radps: Vector3::zeros(),
-            throttle_frac: 0.0,
-            armed: false,
-            mode: FlightMode::Hold,
-            landed: LandedState::OnGround,
-            battery_voltage_v: 25.2,
-            battery_current_a: 0.0,
-            battery_remaining_frac: 1.0,
-            battery_consumed_mah: 0.0,
-            mission_seq: 0,
-            mission_total: 0,
-            mission_state: MissionState::NoMission,
-        }
-    }
-
-    /// Altitude above home, m (positive up).
-    pub fn alt_rel_m(&self) -> f64 {
-        -self.pos_ned_m.z
-    }
-
-    /// Heading (yaw) in radians, −π..π, from the attitude.
-    pub fn yaw_rad(&self) -> f64 {
-        self.att_frd_to_ned.euler_angles().2
-    }
 }
 
 #[cfg(test)]

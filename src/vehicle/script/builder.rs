@@ -1,21 +1,21 @@
-//! Compiles what the vehicle is asked to do into a flight script, planning every travel leg on
+//! Compiles what the vehicle is asked to do into a script, planning every travel leg on
 //! the honeycomb around the fence: a mission (its navigation steps), a return to launch, a goto
 //! and a takeoff. Consecutive fly-through waypoints are planned as one multi-leg plan so the
 //! speed profile runs through them; a waypoint with a hold time ends the plan at hover.
 
-use super::config::FlightConfig;
 use super::ops::Op;
 use super::path::{LegEnd, ref_path};
 use crate::geo::LocalFrame;
 use crate::mission::fence::Fence;
 use crate::mission::nav::{NavAction, NavPoint, NavStep};
 use crate::planner::mission::{StartState, Waypoint, plan_mission};
+use crate::vehicle::config::VehicleConfig;
 use nalgebra::Vector3;
 
 /// What a script is built from.
 pub struct BuildContext<'a> {
     /// Settings.
-    pub cfg: &'a FlightConfig,
+    pub cfg: &'a VehicleConfig,
     /// The local frame around home.
     pub frame: &'a LocalFrame,
     /// The fence to plan around.

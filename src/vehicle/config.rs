@@ -1,19 +1,19 @@
-//! Everything the flying vehicle needs from the parameters, read once per (re)plan.
+//! Everything the vehicle needs from the parameters, read once when it is created.
 
 use crate::control::Gains;
-use crate::dynamics::{Airframe, SimConfig};
+use crate::dynamics::{Airframe, PhysicsConfig};
 use crate::params::ParamStore;
 use crate::planner::config::PlannerConfig;
 
-/// Flight settings in SI units.
+/// Vehicle settings in SI units.
 #[derive(Debug, Clone)]
-pub struct FlightConfig {
+pub struct VehicleConfig {
     /// Airframe constants.
     pub airframe: Airframe,
     /// Controller gains.
     pub gains: Gains,
     /// Physics rate, disturbances and seed.
-    pub sim: SimConfig,
+    pub physics: PhysicsConfig,
     /// Honeycomb planner settings.
     pub planner: PlannerConfig,
     /// Takeoff altitude above home when none is given (MIS_TAKEOFF_ALT), m.
@@ -36,7 +36,7 @@ pub struct FlightConfig {
     pub prearm_checks: bool,
 }
 
-impl FlightConfig {
+impl VehicleConfig {
     /// Reads every setting from `p` (defaults where a name is missing).
     pub fn from_params(p: &ParamStore) -> Self {
         let get = |n: &str| p.get_f64(n);
@@ -44,7 +44,7 @@ impl FlightConfig {
         Self {
             airframe: Airframe::from_lookup(&get),
             gains: Gains::from_lookup(&get),
-            sim: SimConfig::from_lookup(&get),
+            physics: PhysicsConfig::from_lookup(&get),
             planner: PlannerConfig::from_lookup(&get),
             takeoff_alt_m: or("MIS_TAKEOFF_ALT", 10.0),
             rtl_alt_m: or("RTL_RETURN_ALT", 30.0),

@@ -1,23 +1,26 @@
-//! The closed-loop simulated helicopter: model, disturbances, controllers and guidance, stepped
-//! at a fixed physics rate whatever the caller's step.
+//! The closed-loop helicopter: model, disturbances, controllers and guidance, stepped at a
+//! fixed physics rate.
 //!
-//! One physics step: sense (noisy state) → guidance (setpoint for the command) → controllers →
-//! actuator bias and delay → wind → model step. The caller advances time in integer
-//! microseconds ([`HeliSim::step`]) or in whole physics steps ([`HeliSim::step_n`]); leftover
-//! microseconds carry over to the next call, so time never drifts.
+//! One physics step: sense (noisy state) → guidance (setpoint for the directive) → controllers →
+//! actuator bias and delay → wind → model step. The helicopter has no clock of its own: the
+//! caller passes simulated time in. Physics steps lie on a fixed grid (`k · step` from time
+//! zero); [`Helicopter::advance`] runs every step that ends inside the interval it is given, so
+//! consecutive calls never drift and never split a step.
 
-use super::command::Command;
-use super::follower::{PathFollower, PathStatus};
-use crate::control::{ControlError, FlightController, Gains, Setpoint};
-use crate::dynamics::{Actuators, Airframe, Disturbances, HeliModel, RigidBodyState, SimConfig};
+use crate::control::{CascadeController, ControlError, Gains, Setpoint};
+use crate::dynamics::{
+    Actuators, Airframe, Disturbances, HeliModel, PhysicsConfig, RigidBodyState,
+};
+use crate::guidance::Directive;
+use crate::guidance::follower::{PathFollower, PathStatus, hold_setpoint};
 use crate::time::{SimDuration, SimTime};
 use nalgebra::Vector3;
 
-/// Why a simulation step failed.
+/// Why a physics step failed.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
-pub enum SimError {
+pub enum StepError {
     /// The controllers refused the step.
-    #[error("simulation step failed: {0}")]
+    #[error("physics step failed: {0}")]
     Control(#[from] ControlError),
 }
 
@@ -30,17 +33,15 @@ pub struct GuidanceProgress {
     pub touched_down: bool,
 }
 
-/// A simulated helicopter in closed loop.
+/// A helicopter in closed loop (model, disturbances, controllers, guidance).
 #[derive(Debug, Clone)]
-pub struct HeliSim {
+pub struct Helicopter {
     model: HeliModel,
-    ctrl: FlightController,
+    ctrl: CascadeController,
     dist: Disturbances,
     gains: Gains,
     step_us: u64,
     dt_s: f64,
-    carry_us: u64,
-    now: SimTime,
     sensed: RigidBodyState,
     applied: Actuators,
     follower: PathFollower,
@@ -49,14 +50,14 @@ pub struct HeliSim {
     touched_down: bool,
 }
 
-impl HeliSim {
+impl Helicopter {
     /// A helicopter at `start_pos_ned_m` over ground at NED down 0 (home level), heading north.
     /// At or below the ground it starts resting there with the rotor stopped; above it, it
     /// starts hovering with the rotor at nominal speed. Disturbances use `seed`.
     pub fn new(
         airframe: Airframe,
         gains: Gains,
-        cfg: SimConfig,
+        cfg: PhysicsConfig,
         seed: u64,
         start_pos_ned_m: Vector3<f64>,
     ) -> Self {
@@ -70,13 +71,11 @@ impl HeliSim {
         Self {
             sensed: *model.state(),
             model,
-            ctrl: FlightController::new(airframe, gains),
+            ctrl: CascadeController::new(airframe, gains),
             dist: Disturbances::new(&cfg, seed, dt_s),
             gains,
             step_us,
             dt_s,
-            carry_us: 0,
-            now: SimTime::ZERO,
             applied: Actuators::default(),
             follower: PathFollower::new(),
             mode_key: (u8::MAX, 0, 0),
@@ -91,23 +90,51 @@ impl HeliSim {
         self.model.set_rotor_speed(1.0);
     }
 
-    /// Advances by `duration` (whole physics steps; the remainder carries over).
-    pub fn step(&mut self, cmd: &Command, duration: SimDuration) -> Result<(), SimError> {
-        let total = self.carry_us + duration.as_micros();
-        self.carry_us = total % self.step_us;
-        self.step_n(cmd, total / self.step_us)
-    }
-
-    /// Advances by `n` physics steps.
-    pub fn step_n(&mut self, cmd: &Command, n: u64) -> Result<(), SimError> {
-        for _ in 0..n {
-            self.physics_step(cmd)?;
+    /// Runs every physics step that ends in (`from`, `to`] with `directive`: a whole number of
+    /// fixed steps, whatever the interval (a step that would end after `to` runs in a later
+    /// call).
+    ///
+    /// # Errors
+    /// If the controllers refuse a step (non-finite state or setpoint).
+    pub fn advance(
+        &mut self,
+        directive: &Directive,
+        from: SimTime,
+        to: SimTime,
+    ) -> Result<(), StepError> {
+        let first = from.as_micros() / self.step_us;
+        let end = to.as_micros() / self.step_us;
+        for k in first..end {
+            self.step(directive, SimTime(k * self.step_us))?;
         }
         Ok(())
     }
 
+    /// Runs `n` physics steps from `start` (the first step starts there); returns the time
+    /// reached.
+    ///
+    /// # Errors
+    /// If the controllers refuse a step.
+    pub fn step_n(
+        &mut self,
+        directive: &Directive,
+        start: SimTime,
+        n: u64,
+    ) -> Result<SimTime, StepError> {
+        let mut t = start;
+        for _ in 0..n {
+            self.step(directive, t)?;
+            t += SimDuration(self.step_us);
+        }
+        Ok(t)
+    }
+
+    /// One physics step starting at `t` (path directives read their path time from it).
+    ///
+    /// # Errors
+    /// If the controllers refuse the step.
     #[inline]
-    fn physics_step(&mut self, cmd: &Command) -> Result<(), SimError> {
+    pub fn step(&mut self, cmd: &Directive, t: SimTime) -> Result<(), StepError> {
         let key = cmd.mode_key();
         if key != self.mode_key {
             self.mode_key = key;
@@ -116,7 +143,7 @@ impl HeliSim {
             self.touched_down = false;
         }
         self.sensed = self.dist.sense(self.model.state());
-        let act = match self.setpoint(cmd) {
+        let act = match self.setpoint(cmd, t) {
             Some(sp) => self.ctrl.update(
                 &sp,
                 &self.sensed,
@@ -129,29 +156,30 @@ impl HeliSim {
         self.applied = self.dist.actuate(&act);
         let wind = self.dist.wind_ned_mps();
         self.model.step(&self.applied, &wind, self.dt_s);
-        if matches!(cmd, Command::Land { .. }) && self.model.on_ground() {
+        if matches!(cmd, Directive::Land { .. }) && self.model.on_ground() {
             self.touched_down = true;
         }
-        self.now += SimDuration(self.step_us);
         Ok(())
     }
 
     /// The setpoint for a flying command, or None for fixed actuators.
-    fn setpoint(&mut self, cmd: &Command) -> Option<Setpoint> {
+    fn setpoint(&mut self, cmd: &Directive, now: SimTime) -> Option<Setpoint> {
         let pos = self.sensed.pos_ned_m;
         let g = &self.gains.guidance;
         match *cmd {
-            Command::MotorsOff | Command::Idle => None,
-            Command::HoldPosition { pos_ned_m, yaw_rad } => {
+            Directive::MotorsOff | Directive::Idle => None,
+            Directive::HoldPosition { pos_ned_m, yaw_rad } => {
                 Some(self.hold(&pos_ned_m, &pos, yaw_rad))
             }
-            Command::ClimbTo { pos_ned_m } => Some(self.hold(&pos_ned_m, &pos, self.yaw_hold_rad)),
-            Command::FollowPath { path, start } => {
-                let t = self.now.saturating_since(start).as_secs_f64();
+            Directive::ClimbTo { pos_ned_m } => {
+                Some(self.hold(&pos_ned_m, &pos, self.yaw_hold_rad))
+            }
+            Directive::FollowPath { path, start } => {
+                let t = now.saturating_since(start).as_secs_f64();
                 let yaw = self.sensed.yaw_rad();
                 Some(self.follower.update(path, g, &pos, yaw, t))
             }
-            Command::Land { north_m, east_m } => {
+            Directive::Land { north_m, east_m } => {
                 if self.touched_down {
                     return None;
                 }
@@ -167,13 +195,13 @@ impl HeliSim {
     }
 
     fn hold(&self, target: &Vector3<f64>, pos: &Vector3<f64>, yaw_rad: f64) -> Setpoint {
-        super::follower::hold_setpoint(&self.gains.guidance, target, pos, yaw_rad)
+        hold_setpoint(&self.gains.guidance, target, pos, yaw_rad)
     }
 
-    fn fixed_actuators(&self, cmd: &Command) -> Actuators {
+    fn fixed_actuators(&self, cmd: &Directive) -> Actuators {
         let af = self.model.airframe();
         match cmd {
-            Command::MotorsOff => Actuators::default(),
+            Directive::MotorsOff => Actuators::default(),
             _ => Actuators {
                 collective: af.collective_for_angle(0.0).clamp(0.0, 1.0),
                 rotor_on: true,
@@ -217,18 +245,18 @@ impl HeliSim {
         GuidanceProgress { path: self.follower.status(), touched_down: self.touched_down }
     }
 
-    /// Simulated time since creation.
-    pub fn now(&self) -> SimTime {
-        self.now
-    }
-
     /// Physics step, µs.
     pub fn physics_step_us(&self) -> u64 {
         self.step_us
     }
 
+    /// Physics step.
+    pub fn physics_step(&self) -> SimDuration {
+        SimDuration(self.step_us)
+    }
+
     /// The controllers (gains, last loop terms).
-    pub fn controller(&self) -> &FlightController {
+    pub fn controller(&self) -> &CascadeController {
         &self.ctrl
     }
 

@@ -1,10 +1,11 @@
-//! A flight script: the primitive operations the vehicle strings together for Takeoff, Mission,
+//! A script: the primitive operations the vehicle strings together for Takeoff, Mission,
 //! Return, Land and goto, executed one after another on the closed-loop helicopter. Each op
-//! knows the guidance command it flies and when it is done; ops tied to a mission item report
+//! knows the guidance directive it flies and when it is done; ops tied to a mission item report
 //! it current when they start and reached when they finish.
 
-use crate::guidance::{Command, HeliSim, RefPath};
+use crate::guidance::{Directive, RefPath};
 use crate::time::SimTime;
+use crate::vehicle::helicopter::Helicopter;
 use nalgebra::Vector3;
 use std::collections::VecDeque;
 
@@ -101,25 +102,25 @@ impl Script {
         self.ops.front()
     }
 
-    /// The guidance command for the current op (`None` when the script is empty).
-    pub fn command(&self) -> Option<Command<'_>> {
+    /// The guidance directive for the current op (`None` when the script is empty).
+    pub fn directive(&self) -> Option<Directive<'_>> {
         let start = self.started.unwrap_or(SimTime::ZERO);
         Some(match self.ops.front()? {
-            Op::Climb { target_ned_m, .. } => Command::ClimbTo { pos_ned_m: *target_ned_m },
-            Op::Follow { path, .. } => Command::FollowPath { path, start },
-            Op::Wait { pos_ned_m, yaw_rad, .. } => Command::HoldPosition {
+            Op::Climb { target_ned_m, .. } => Directive::ClimbTo { pos_ned_m: *target_ned_m },
+            Op::Follow { path, .. } => Directive::FollowPath { path, start },
+            Op::Wait { pos_ned_m, yaw_rad, .. } => Directive::HoldPosition {
                 pos_ned_m: *pos_ned_m,
                 yaw_rad: yaw_rad.unwrap_or(self.yaw_at_start_rad),
             },
             Op::Land { north_m, east_m, .. } => {
-                Command::Land { north_m: *north_m, east_m: *east_m }
+                Directive::Land { north_m: *north_m, east_m: *east_m }
             }
-            Op::Reached { .. } | Op::Disarm { .. } => Command::Idle,
+            Op::Reached { .. } | Op::Disarm { .. } => Directive::Idle,
         })
     }
 
     /// Advances the script at `now` given the vehicle's progress; pushes what happened.
-    pub fn tick(&mut self, now: SimTime, heli: &HeliSim, events: &mut Vec<OpEvent>) {
+    pub fn tick(&mut self, now: SimTime, heli: &Helicopter, events: &mut Vec<OpEvent>) {
         loop {
             let Some(op) = self.ops.front() else { return };
             if self.started.is_none() {
@@ -130,7 +131,7 @@ impl Script {
                     events.push(OpEvent::Current(seq));
                 }
                 if matches!(op, Op::Follow { .. } | Op::Land { .. }) {
-                    // Guidance progress still describes the previous command until the
+                    // Guidance progress still describes the previous directive until the
                     // helicopter has flown this one for a step: judge it from the next tick.
                     return;
                 }
@@ -150,7 +151,7 @@ impl Script {
         }
     }
 
-    fn op_done(&mut self, heli: &HeliSim, elapsed_s: f64, events: &mut Vec<OpEvent>) -> bool {
+    fn op_done(&mut self, heli: &Helicopter, elapsed_s: f64, events: &mut Vec<OpEvent>) -> bool {
         let Some(op) = self.ops.front() else { return true };
         let s = heli.sensed_state();
         match op {

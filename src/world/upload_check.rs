@@ -9,8 +9,8 @@ use crate::mission::fence::Fence;
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::nav::NavPoint;
 use crate::mission::store::MissionStore;
-use crate::planner::zones::ZoneNe;
 use crate::protocol::mission_protocol::Refusal;
+use crate::vehicle::zones::zone_containing;
 use mavlink::dialects::common::MavMissionResult;
 
 /// A snapshot of what the check needs, refreshed whenever the store changes.
@@ -65,27 +65,4 @@ pub fn check(ctx: &UploadContext, kind: MissionKind, items: &[MissionItem]) -> R
         }
     }
     Ok(())
-}
-
-/// The label of the first no-flight zone containing `p` (NED, m), or of the inclusion zones if
-/// `p` is outside all of them.
-pub fn zone_containing(
-    frame: &LocalFrame,
-    fence: &Fence,
-    p: nalgebra::Vector3<f64>,
-) -> Option<String> {
-    let ne = (p.x, p.y);
-    let alt = -p.z;
-    let zones = ZoneNe::from_fence(fence, frame);
-    let in_band = |z: &ZoneNe| z.alt_band_rel_m.is_none_or(|(lo, hi)| alt >= lo && alt <= hi);
-    if let Some(z) =
-        zones.iter().find(|z| !z.inclusion && in_band(z) && z.signed_distance_m(ne) < 0.0)
-    {
-        return Some(z.label.clone());
-    }
-    let inclusions: Vec<&ZoneNe> = zones.iter().filter(|z| z.inclusion).collect();
-    if !inclusions.is_empty() && !inclusions.iter().any(|z| z.signed_distance_m(ne) <= 0.0) {
-        return Some("no inclusion zone (outside the allowed area)".into());
-    }
-    None
 }

@@ -1,12 +1,12 @@
-//! What the vehicle runtime asks of the closed-loop helicopter.
+//! What the vehicle asks of the closed-loop helicopter each physics step.
 
 use super::path::RefPath;
 use crate::time::SimTime;
 use nalgebra::Vector3;
 
-/// A high-level command, re-sent by the caller every step (the simulator keeps the memory).
+/// A guidance directive, re-sent by the caller every step (the helicopter keeps the memory).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Command<'a> {
+pub enum Directive<'a> {
     /// Disarmed: engine off, rotor spools down, all controls neutral.
     MotorsOff,
     /// Armed on the ground: rotor at nominal speed, collective at zero lift (η = 0).
@@ -24,11 +24,11 @@ pub enum Command<'a> {
         /// Target position, NED relative to home, m.
         pos_ned_m: Vector3<f64>,
     },
-    /// Follow a reference path whose time 0 (the first point's `t_s`) is sim time `start`.
+    /// Follow a reference path whose time 0 (the first point's `t_s`) is simulated time `start`.
     FollowPath {
         /// The path.
         path: &'a RefPath,
-        /// Sim time at which the path's first time stamp applies.
+        /// Simulated time at which the path's first time stamp applies.
         start: SimTime,
     },
     /// Descend at a bounded rate over (north, east) until ground contact, then idle.
@@ -40,16 +40,16 @@ pub enum Command<'a> {
     },
 }
 
-impl Command<'_> {
+impl Directive<'_> {
     /// A key that changes whenever the follower's memory must restart.
     pub(crate) fn mode_key(&self) -> (u8, u64, usize) {
         match self {
-            Command::MotorsOff => (0, 0, 0),
-            Command::Idle => (1, 0, 0),
-            Command::HoldPosition { .. } => (2, 0, 0),
-            Command::ClimbTo { .. } => (3, 0, 0),
-            Command::FollowPath { path, start } => (4, start.as_micros(), path.len()),
-            Command::Land { .. } => (5, 0, 0),
+            Directive::MotorsOff => (0, 0, 0),
+            Directive::Idle => (1, 0, 0),
+            Directive::HoldPosition { .. } => (2, 0, 0),
+            Directive::ClimbTo { .. } => (3, 0, 0),
+            Directive::FollowPath { path, start } => (4, start.as_micros(), path.len()),
+            Directive::Land { .. } => (5, 0, 0),
         }
     }
 }

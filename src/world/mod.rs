@@ -1,12 +1,14 @@
-//! `SimWorld`: one vehicle as a pure state machine. `handle` takes a decoded message from a
-//! link; `advance` moves simulated time forward and emits due telemetry. Neither reads a clock
-//! nor touches a socket: both return [`Outbound`] messages for the runtime to send.
+//! `World`: one vehicle with its links' protocol services and telemetry, as a pure state
+//! machine. `handle` takes a decoded message from a link; `advance` moves simulated time
+//! forward, ticking the vehicle at its fixed logic rate and emitting the telemetry due.
+//! Neither reads a clock nor touches a socket: both return [`Outbound`] messages for the
+//! runtime to send.
 
-use super::outbound::{Dest, LinkId, Outbound, Payload};
-use super::upload_check::UploadContext;
-use crate::flight::Flight;
-use crate::flight::config::FlightConfig;
-use crate::geo::{GeoPoint, LocalFrame};
+pub mod commands;
+pub mod outbound;
+pub mod upload_check;
+
+use crate::geo::GeoPoint;
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
@@ -17,11 +19,14 @@ use crate::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionServ
 use crate::protocol::param_protocol::ParamService;
 use crate::telemetry::encode::{self, statustext_chunks};
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
-use crate::time::SimTime;
-use crate::vehicle::VehicleState;
+use crate::time::{SimDuration, SimTime};
+use crate::vehicle::config::VehicleConfig;
+use crate::vehicle::{LOGIC_TICK, Severity, Vehicle, VehicleEvent};
 #[expect(deprecated, reason = "PING is still sent by MAVSDK")]
 use mavlink::dialects::common::PING_DATA;
 use mavlink::dialects::common::{MavMessage, MavSeverity};
+use outbound::{Dest, LinkId, Outbound, Payload};
+use upload_check::UploadContext;
 
 /// How a world is set up.
 #[derive(Debug, Clone)]
@@ -47,70 +52,46 @@ pub struct Dirty {
     pub missions: bool,
 }
 
-/// One simulated vehicle.
+/// One vehicle and its links.
 #[derive(Debug)]
-pub struct SimWorld {
-    pub(super) own: MavId,
-    pub(super) state: VehicleState,
-    pub(super) links: Vec<Scheduler>,
-    pub(super) now: SimTime,
-    pub(super) params: ParamStore,
+pub struct World {
+    own: MavId,
+    vehicle: Vehicle,
+    links: Vec<Scheduler>,
+    params: ParamStore,
     param_svc: ParamService,
-    pub(super) dirty: Dirty,
-    pub(super) missions: MissionStore,
+    dirty: Dirty,
+    missions: MissionStore,
     mission_svc: MissionService,
     /// The link the current mission transfer runs on (for retries).
     mission_link: LinkId,
     /// What the upload check needs, kept apart from the store it guards.
     upload_ctx: UploadContext,
-    /// The flying vehicle.
-    pub(super) flight: Flight,
-    /// Flight settings from the parameters.
-    pub(super) fcfg: FlightConfig,
-    /// The local frame around home.
-    pub(super) frame: LocalFrame,
-    /// Cruise speed set by DO_CHANGE_SPEED, m/s.
-    pub(super) speed_override_mps: Option<f64>,
-    /// Largest cross-track error seen, m.
-    pub(super) max_cross_track_m: f64,
-    /// When the vehicle state was last synchronised from the flight.
-    pub(super) last_sync: SimTime,
-    /// Takeoff altitude asked for before arming (QGroundControl's order), m above home.
-    pub(super) pending_takeoff_alt_m: Option<f64>,
     /// The id of the last chunked STATUSTEXT.
-    statustext_id: std::cell::Cell<u16>,
+    statustext_id: u16,
 }
 
-impl SimWorld {
+impl World {
     /// A vehicle standing disarmed at home.
     pub fn new(cfg: WorldConfig) -> Self {
         let max_items =
             cfg.params.get_i32("MIS_ITEMS_MAX").map_or(1000, |n| n.clamp(1, 65535) as u16);
-        let fcfg = FlightConfig::from_params(&cfg.params);
-        let mut w = Self {
+        let vehicle = Vehicle::new(VehicleConfig::from_params(&cfg.params), cfg.home);
+        let mut upload_ctx = UploadContext::new(cfg.home);
+        upload_ctx.refresh(&cfg.missions);
+        Self {
             own: cfg.own,
-            state: VehicleState::on_ground_at(cfg.home),
+            vehicle,
             links: cfg.links.iter().map(|p| Scheduler::new(*p)).collect(),
-            now: SimTime::ZERO,
             params: cfg.params,
             param_svc: ParamService::new(cfg.own),
             dirty: Dirty::default(),
             mission_svc: MissionService::new(cfg.own, max_items),
             missions: cfg.missions,
             mission_link: LinkId(0),
-            upload_ctx: UploadContext::new(cfg.home),
-            flight: Flight::new(&fcfg),
-            fcfg,
-            frame: LocalFrame::new(cfg.home),
-            speed_override_mps: None,
-            max_cross_track_m: 0.0,
-            last_sync: SimTime::ZERO,
-            pending_takeoff_alt_m: None,
-            statustext_id: std::cell::Cell::new(0),
-        };
-        w.upload_ctx.refresh(&w.missions);
-        w.sync_mission_state();
-        w
+            upload_ctx,
+            statustext_id: 0,
+        }
     }
 
     /// The vehicle's identity.
@@ -118,24 +99,19 @@ impl SimWorld {
         self.own
     }
 
-    /// The current vehicle state.
-    pub fn state(&self) -> &VehicleState {
-        &self.state
+    /// The vehicle.
+    pub fn vehicle(&self) -> &Vehicle {
+        &self.vehicle
+    }
+
+    /// What telemetry reports about the vehicle now.
+    pub fn snapshot(&self) -> crate::vehicle::Snapshot<'_> {
+        self.vehicle.snapshot(&self.missions)
     }
 
     /// The parameters.
     pub fn params(&self) -> &ParamStore {
         &self.params
-    }
-
-    /// The vehicle's true position (not the noisy sensed one), NED m from home.
-    pub fn true_pos_ned_m(&self) -> nalgebra::Vector3<f64> {
-        self.flight.true_pos_ned_m()
-    }
-
-    /// The largest path cross-track error seen so far, m.
-    pub fn max_cross_track_m(&self) -> f64 {
-        self.max_cross_track_m
     }
 
     /// The stored mission and fence.
@@ -148,9 +124,9 @@ impl SimWorld {
         std::mem::take(&mut self.dirty)
     }
 
-    /// Simulated time reached so far.
+    /// Simulated time the vehicle has been ticked to.
     pub fn now(&self) -> SimTime {
-        self.now
+        self.vehicle.now()
     }
 
     /// Handles one decoded message that arrived on `link` at `now`.
@@ -268,13 +244,13 @@ impl SimWorld {
         }
         let ctx = &self.upload_ctx;
         let check =
-            |kind: MissionKind, items: &[MissionItem]| super::upload_check::check(ctx, kind, items);
+            |kind: MissionKind, items: &[MissionItem]| upload_check::check(ctx, kind, items);
         let r = self.mission_svc.handle(now, from, msg, &mut self.missions, &check);
-        self.apply_mission_output(r, out);
+        self.apply_mission_output(r, now, out);
     }
 
-    fn apply_mission_output(&mut self, r: MissionOutput, out: &mut Vec<Outbound>) {
-        let mut replan = false;
+    fn apply_mission_output(&mut self, r: MissionOutput, now: SimTime, out: &mut Vec<Outbound>) {
+        let mut changed = false;
         let link = self.mission_link;
         out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
         for ev in r.events {
@@ -282,67 +258,98 @@ impl SimWorld {
                 MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
                     self.dirty.missions = true;
                     self.upload_ctx.refresh(&self.missions);
-                    replan = true;
+                    changed = true;
                 }
                 MissionEvent::CurrentSet(_) => {}
             }
-            self.sync_mission_state();
-            out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.state)));
+            out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.snapshot())));
         }
-        if replan {
-            self.replan_if_flying_mission(self.now, out);
-        }
-    }
-
-    /// Copies the store's mission size and current seq into the reported state.
-    pub(super) fn sync_mission_state(&mut self) {
-        use crate::vehicle::MissionState;
-        self.state.mission_total = self.missions.count(MissionKind::Mission);
-        self.state.mission_seq = self.missions.current_seq();
-        if self.state.mission_total == 0 {
-            self.state.mission_state = MissionState::NoMission;
-        } else if self.state.mission_state == MissionState::NoMission {
-            self.state.mission_state = MissionState::NotStarted;
+        if changed {
+            let events = self.vehicle.mission_changed(&self.missions, now);
+            self.apply_vehicle_events(events, out);
         }
     }
 
-    /// Advances simulated time to `now` and emits the telemetry due on each link.
+    /// Advances simulated time to `now`: the vehicle ticks every [`LOGIC_TICK`] up to it, and
+    /// after each tick the telemetry due by then goes out with that tick's state; protocol
+    /// retries due by `now` follow. How often telemetry is asked for never changes how the
+    /// vehicle steps.
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
-        self.fly_until(now, out);
-        self.emit_due(out);
+        while self.vehicle.now() + LOGIC_TICK <= now {
+            let t = self.vehicle.now() + LOGIC_TICK;
+            let events = self.vehicle.tick(t);
+            self.apply_vehicle_events(events, out);
+            self.emit_telemetry(t, out);
+        }
+        if self.mission_svc.next_deadline().is_some_and(|d| d <= now) {
+            let r = self.mission_svc.poll(now, &self.missions);
+            self.apply_mission_output(r, now, out);
+        }
     }
 
-    /// Emits what is due at `self.now`: protocol retries and telemetry.
-    pub(super) fn emit_due(&mut self, out: &mut Vec<Outbound>) {
-        if self.mission_svc.next_deadline().is_some_and(|d| d <= self.now) {
-            let r = self.mission_svc.poll(self.now, &self.missions);
-            self.apply_mission_output(r, out);
-        }
+    /// Sends the streams due at `t` on each link.
+    fn emit_telemetry(&mut self, t: SimTime, out: &mut Vec<Outbound>) {
+        let snap = self.vehicle.snapshot(&self.missions);
         for (i, sched) in self.links.iter_mut().enumerate() {
-            for stream in sched.due(self.now) {
+            for stream in sched.due(t) {
                 out.push(Outbound::msg(
                     Dest::Link(LinkId(i as u8)),
-                    encode::encode(stream, &self.state, self.now),
+                    encode::encode(stream, &snap, t),
                 ));
             }
         }
     }
 
-    /// The next simulated time at which `advance` has something to do.
+    /// Turns what the vehicle reported into MAVLink: MISSION_CURRENT when an item becomes
+    /// current (and the store's current item follows) or the mission ends,
+    /// MISSION_ITEM_REACHED, STATUSTEXT.
+    pub(crate) fn apply_vehicle_events(
+        &mut self,
+        events: Vec<VehicleEvent>,
+        out: &mut Vec<Outbound>,
+    ) {
+        for ev in events {
+            match ev {
+                VehicleEvent::ItemCurrent(seq) => {
+                    if self.missions.set_current(seq) {
+                        let m = encode::mission_current(&self.snapshot());
+                        out.push(Outbound::msg(Dest::AllLinks, m));
+                    }
+                }
+                VehicleEvent::ItemReached(seq) => {
+                    out.push(Outbound::msg(Dest::AllLinks, encode::mission_item_reached(seq)));
+                }
+                VehicleEvent::MissionFinished => {
+                    let m = encode::mission_current(&self.snapshot());
+                    out.push(Outbound::msg(Dest::AllLinks, m));
+                }
+                VehicleEvent::Said(severity, text) => self.say(severity, &text, out),
+            }
+        }
+    }
+
+    /// The next simulated time at which `advance` has something to send: the end of the tick
+    /// in which the first stream falls due, or a protocol retry.
     pub fn next_deadline(&self) -> Option<SimTime> {
-        self.links
-            .iter()
-            .filter_map(Scheduler::next_deadline)
-            .chain(self.mission_svc.next_deadline())
-            .min()
+        let tick = LOGIC_TICK.as_micros();
+        let ticked = self.vehicle.now();
+        let telemetry = self.links.iter().filter_map(Scheduler::next_deadline).min().map(|due| {
+            let ticks = due.saturating_since(ticked).as_micros().div_ceil(tick).max(1);
+            ticked + SimDuration(ticks * tick)
+        });
+        telemetry.into_iter().chain(self.mission_svc.next_deadline()).min()
     }
 
     /// Queues a STATUSTEXT (chunked if longer than 50 bytes) to every link.
-    pub(super) fn say(&self, severity: MavSeverity, text: &str, out: &mut Vec<Outbound>) {
+    fn say(&mut self, severity: Severity, text: &str, out: &mut Vec<Outbound>) {
         tracing::info!(target: "hexpilot::statustext", "{text}");
-        let id = self.statustext_id.get().wrapping_add(1).max(1);
-        self.statustext_id.set(id);
-        for m in statustext_chunks(severity, text, id) {
+        self.statustext_id = self.statustext_id.wrapping_add(1).max(1);
+        let severity = match severity {
+            Severity::Info => MavSeverity::MAV_SEVERITY_INFO,
+            Severity::Warning => MavSeverity::MAV_SEVERITY_WARNING,
+            Severity::Critical => MavSeverity::MAV_SEVERITY_CRITICAL,
+        };
+        for m in statustext_chunks(severity, text, self.statustext_id) {
             out.push(Outbound::msg(Dest::AllLinks, m));
         }
     }

@@ -1,0 +1,29 @@
+//! Where the vehicle may be: the no-flight zone (or the outside of every inclusion zone) a
+//! point lies in, for pre-arm checks, upload checks and flight reports.
+
+use crate::geo::LocalFrame;
+use crate::mission::fence::Fence;
+use crate::planner::zones::ZoneNe;
+
+/// The label of the first no-flight zone containing `p` (NED, m), or of the inclusion zones if
+/// `p` is outside all of them.
+pub fn zone_containing(
+    frame: &LocalFrame,
+    fence: &Fence,
+    p: nalgebra::Vector3<f64>,
+) -> Option<String> {
+    let ne = (p.x, p.y);
+    let alt = -p.z;
+    let zones = ZoneNe::from_fence(fence, frame);
+    let in_band = |z: &ZoneNe| z.alt_band_rel_m.is_none_or(|(lo, hi)| alt >= lo && alt <= hi);
+    if let Some(z) =
+        zones.iter().find(|z| !z.inclusion && in_band(z) && z.signed_distance_m(ne) < 0.0)
+    {
+        return Some(z.label.clone());
+    }
+    let inclusions: Vec<&ZoneNe> = zones.iter().filter(|z| z.inclusion).collect();
+    if !inclusions.is_empty() && !inclusions.iter().any(|z| z.signed_distance_m(ne) <= 0.0) {
+        return Some("no inclusion zone (outside the allowed area)".into());
+    }
+    None
+}
