@@ -14,6 +14,7 @@ pub mod control;
 pub mod dynamics;
 pub mod geo;
 pub mod guidance;
+pub mod mav;
 pub mod mission;
 pub mod mission_file;
 pub mod params;

@@ -9,15 +9,18 @@ pub mod outbound;
 pub mod upload_check;
 
 use crate::geo::GeoPoint;
-use crate::mission::item::{MissionItem, MissionKind};
+use crate::mav::statustext::statustext_chunks;
+use crate::mission::item::MissionKind;
 use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
-use crate::protocol::MavId;
 use crate::protocol::codec::Decoded;
 use crate::protocol::command::CommandRequest;
-use crate::protocol::mission_protocol::{MissionEvent, MissionOutput, MissionService};
+use crate::protocol::mission_protocol::{
+    MissionChange, MissionEvent, MissionOutput, MissionService, Refusal,
+};
 use crate::protocol::param_protocol::ParamService;
-use crate::telemetry::encode::{self, statustext_chunks};
+use crate::protocol::{MavId, Notice};
+use crate::telemetry::encode;
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
 use crate::time::{SimDuration, SimTime};
 use crate::vehicle::config::VehicleConfig;
@@ -26,7 +29,6 @@ use crate::vehicle::{LOGIC_TICK, Severity, Vehicle, VehicleEvent};
 use mavlink::dialects::common::PING_DATA;
 use mavlink::dialects::common::{MavMessage, MavSeverity};
 use outbound::{Dest, LinkId, Outbound, Payload};
-use upload_check::UploadContext;
 
 /// How a world is set up.
 #[derive(Debug, Clone)]
@@ -65,8 +67,6 @@ pub struct World {
     mission_svc: MissionService,
     /// The link the current mission transfer runs on (for retries).
     mission_link: LinkId,
-    /// What the upload check needs, kept apart from the store it guards.
-    upload_ctx: UploadContext,
     /// The id of the last chunked STATUSTEXT.
     statustext_id: u16,
 }
@@ -77,8 +77,6 @@ impl World {
         let max_items =
             cfg.params.get_i32("MIS_ITEMS_MAX").map_or(1000, |n| n.clamp(1, 65535) as u16);
         let vehicle = Vehicle::new(VehicleConfig::from_params(&cfg.params), cfg.home);
-        let mut upload_ctx = UploadContext::new(cfg.home);
-        upload_ctx.refresh(&cfg.missions);
         Self {
             own: cfg.own,
             vehicle,
@@ -89,7 +87,6 @@ impl World {
             mission_svc: MissionService::new(cfg.own, max_items),
             missions: cfg.missions,
             mission_link: LinkId(0),
-            upload_ctx,
             statustext_id: 0,
         }
     }
@@ -180,6 +177,7 @@ impl World {
             | MavMessage::PARAM_SET(_) => {
                 let r = self.param_svc.handle(now, from, msg, &mut self.params);
                 out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
+                self.say_all(r.notices, out);
                 self.dirty.params |= !r.changed.is_empty();
             }
             _ => self.handle_legacy(link, from, msg, now, out),
@@ -242,25 +240,35 @@ impl World {
         if !self.mission_svc.busy() {
             self.mission_link = link;
         }
-        let ctx = &self.upload_ctx;
-        let check =
-            |kind: MissionKind, items: &[MissionItem]| upload_check::check(ctx, kind, items);
-        let r = self.mission_svc.handle(now, from, msg, &mut self.missions, &check);
+        let r = self.mission_svc.handle(now, from, msg, &self.missions);
         self.apply_mission_output(r, now, out);
     }
 
     fn apply_mission_output(&mut self, r: MissionOutput, now: SimTime, out: &mut Vec<Outbound>) {
-        let mut changed = false;
         let link = self.mission_link;
         out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
+        self.say_all(r.notices, out);
+        let mut changed = false;
         for ev in r.events {
             match ev {
-                MissionEvent::Replaced(_) | MissionEvent::Cleared(_) => {
-                    self.dirty.missions = true;
-                    self.upload_ctx.refresh(&self.missions);
+                MissionEvent::Commit(change) => {
+                    let verdict = self.commit_mission_change(change);
+                    let committed = verdict.is_ok();
+                    let done = self.mission_svc.finish_commit(verdict);
+                    self.apply_mission_output(done, now, out);
+                    if !committed {
+                        continue;
+                    }
                     changed = true;
                 }
-                MissionEvent::CurrentSet(_) => {}
+                MissionEvent::SetCurrent(seq) => {
+                    if !self.missions.set_current(seq) {
+                        let n = self.missions.count(MissionKind::Mission);
+                        let why = format!("Set current {seq} refused: the mission has {n} items");
+                        self.say(Severity::Warning, &why, out);
+                        continue;
+                    }
+                }
             }
             out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.snapshot())));
         }
@@ -268,6 +276,20 @@ impl World {
             let events = self.vehicle.mission_changed(&self.missions, now);
             self.apply_vehicle_events(events, out);
         }
+    }
+
+    /// Checks a complete upload (or a clear) against the rest of the vehicle and commits it
+    /// to the store; a refusal leaves the store as it was.
+    fn commit_mission_change(&mut self, change: MissionChange) -> Result<(), Refusal> {
+        match change {
+            MissionChange::Replace { kind, items } => {
+                upload_check::check(self.vehicle.home(), &self.missions, kind, &items)?;
+                self.missions.replace(kind, items).map_err(|e| Refusal::from_validation(&e))?;
+            }
+            MissionChange::Clear(kinds) => kinds.into_iter().for_each(|k| self.missions.clear(k)),
+        }
+        self.dirty.missions = true;
+        Ok(())
     }
 
     /// Advances simulated time to `now`: the vehicle ticks every [`LOGIC_TICK`] up to it, and
@@ -282,7 +304,7 @@ impl World {
             self.emit_telemetry(t, out);
         }
         if self.mission_svc.next_deadline().is_some_and(|d| d <= now) {
-            let r = self.mission_svc.poll(now, &self.missions);
+            let r = self.mission_svc.poll(now);
             self.apply_mission_output(r, now, out);
         }
     }
@@ -340,15 +362,26 @@ impl World {
         telemetry.into_iter().chain(self.mission_svc.next_deadline()).min()
     }
 
+    /// Queues the services' notices as STATUSTEXT to every link.
+    fn say_all(&mut self, notices: Vec<Notice>, out: &mut Vec<Outbound>) {
+        for n in notices {
+            self.say_mav(n.severity, &n.text, out);
+        }
+    }
+
     /// Queues a STATUSTEXT (chunked if longer than 50 bytes) to every link.
     fn say(&mut self, severity: Severity, text: &str, out: &mut Vec<Outbound>) {
-        tracing::info!(target: "hexpilot::statustext", "{text}");
-        self.statustext_id = self.statustext_id.wrapping_add(1).max(1);
         let severity = match severity {
             Severity::Info => MavSeverity::MAV_SEVERITY_INFO,
             Severity::Warning => MavSeverity::MAV_SEVERITY_WARNING,
             Severity::Critical => MavSeverity::MAV_SEVERITY_CRITICAL,
         };
+        self.say_mav(severity, text, out);
+    }
+
+    fn say_mav(&mut self, severity: MavSeverity, text: &str, out: &mut Vec<Outbound>) {
+        tracing::info!(target: "hexpilot::statustext", "{text}");
+        self.statustext_id = self.statustext_id.wrapping_add(1).max(1);
         for m in statustext_chunks(severity, text, self.statustext_id) {
             out.push(Outbound::msg(Dest::AllLinks, m));
         }
