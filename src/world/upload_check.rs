@@ -1,17 +1,15 @@
 //! The vehicle's own checks on a complete mission or fence upload, run by the world on the
 //! mission service's `Commit` before it replaces the stored list (the protocol's checks on
-//! frames and coordinates come first). A refusal
-//! leaves the stored list untouched and tells the client why with MAV_MISSION_RESULT and a
-//! STATUSTEXT.
+//! frames and coordinates come first). A refusal leaves the stored list untouched and tells
+//! the client why with MAV_MISSION_RESULT and a STATUSTEXT.
 
 use crate::geo::GeoPoint;
 use crate::geo::LocalFrame;
-use crate::mission::fence::Fence;
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::nav::NavPoint;
 use crate::mission::store::MissionStore;
-use crate::planner::zones::ZoneNe;
 use crate::protocol::mission_protocol::Refusal;
+use crate::vehicle::zones::zone_containing;
 use mavlink::dialects::common::MavMissionResult;
 
 /// Checks a complete upload of `kind` against the rest of the stored state: a mission
@@ -48,27 +46,4 @@ pub fn check(
         }
     }
     Ok(())
-}
-
-/// The label of the first no-flight zone containing `p` (NED, m), or of the inclusion zones if
-/// `p` is outside all of them.
-pub fn zone_containing(
-    frame: &LocalFrame,
-    fence: &Fence,
-    p: nalgebra::Vector3<f64>,
-) -> Option<String> {
-    let ne = (p.x, p.y);
-    let alt = -p.z;
-    let zones = ZoneNe::from_fence(fence, frame);
-    let in_band = |z: &ZoneNe| z.alt_band_rel_m.is_none_or(|(lo, hi)| alt >= lo && alt <= hi);
-    if let Some(z) =
-        zones.iter().find(|z| !z.inclusion && in_band(z) && z.signed_distance_m(ne) < 0.0)
-    {
-        return Some(z.label.clone());
-    }
-    let inclusions: Vec<&ZoneNe> = zones.iter().filter(|z| z.inclusion).collect();
-    if !inclusions.is_empty() && !inclusions.iter().any(|z| z.signed_distance_m(ne) <= 0.0) {
-        return Some("no inclusion zone (outside the allowed area)".into());
-    }
-    None
 }
