@@ -7,6 +7,7 @@ use super::world::SimWorld;
 use crate::protocol::MavId;
 use crate::protocol::command::{CommandRequest, ack};
 use crate::telemetry::encode;
+use crate::telemetry::rates::IntervalError;
 use crate::telemetry::scheduler::Stream;
 use crate::time::SimTime;
 use crate::vehicle::FlightMode;
@@ -103,7 +104,7 @@ impl SimWorld {
             id::REQUEST_AUTOPILOT_CAPABILITIES => self.request_message(Some(148.0), now),
             id::REQUEST_PROTOCOL_VERSION => self.request_message(Some(300.0), now),
             id::GET_HOME_POSITION => self.request_message(Some(242.0), now),
-            id::SET_MESSAGE_INTERVAL => self.set_message_interval(link, req, now),
+            id::SET_MESSAGE_INTERVAL => self.set_message_interval(link, req, now, out),
             id::GET_MESSAGE_INTERVAL => self.get_message_interval(link, req),
             id::COMPONENT_ARM_DISARM => self.arm_disarm(req, now, out),
             id::DO_SET_MODE => self.do_set_mode(req, now, out),
@@ -147,6 +148,7 @@ impl SimWorld {
         link: LinkId,
         req: &CommandRequest,
         now: SimTime,
+        out: &mut Vec<Outbound>,
     ) -> Verdict {
         let (Some(id), Some(us)) = (req.param(1), req.param(2)) else {
             return Verdict::with(MavResult::MAV_RESULT_DENIED);
@@ -154,10 +156,18 @@ impl SimWorld {
         let Some(sched) = self.links.get_mut(usize::from(link.0)) else {
             return Verdict::with(MavResult::MAV_RESULT_FAILED);
         };
-        if id >= 0.0 && sched.set_interval_us(id as u32, us, now) {
-            Verdict::accepted()
-        } else {
-            Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED)
+        if !(id >= 0.0 && id.fract() == 0.0) {
+            return Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED);
+        }
+        match sched.set_interval_us(id as u32, us, now) {
+            Ok(_) => Verdict::accepted(),
+            Err(IntervalError::UnknownMessage { .. }) => {
+                Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED)
+            }
+            Err(e) => {
+                self.say(MavSeverity::MAV_SEVERITY_WARNING, &e.to_string(), out);
+                Verdict::with(MavResult::MAV_RESULT_DENIED)
+            }
         }
     }
 

@@ -1,6 +1,9 @@
 //! Per-link stream intervals in simulated time, with PX4's NORMAL (GCS link) and ONBOARD (API
-//! link) defaults, SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM.
+//! link) defaults, SET_MESSAGE_INTERVAL and REQUEST_DATA_STREAM, inside the limits of
+//! [`super::rates`]: HEARTBEAT fixed at 1 Hz, every interval at or above its floor, and at most
+//! [`super::rates::BUDGET_PER_S`] messages per simulated second per link.
 
+use super::rates::{Budget, HEARTBEAT_INTERVAL, IntervalError, min_interval};
 use crate::time::{SimDuration, SimTime};
 
 /// A message hexpilot can stream.
@@ -106,8 +109,8 @@ pub fn default_rate_hz(profile: LinkProfile, s: Stream) -> f64 {
     }
 }
 
-fn interval_for_hz(hz: f64) -> Option<SimDuration> {
-    (hz > 0.0 && hz.is_finite()).then(|| SimDuration::from_secs_f64(1.0 / hz).max(SimDuration(1)))
+fn interval_for_hz(s: Stream, hz: f64) -> Option<SimDuration> {
+    (hz > 0.0 && hz.is_finite()).then(|| SimDuration::from_secs_f64(1.0 / hz).max(min_interval(s)))
 }
 
 /// The stream table of one link.
@@ -116,6 +119,7 @@ pub struct Scheduler {
     profile: LinkProfile,
     interval: [Option<SimDuration>; ALL_STREAMS.len()],
     next_due: [SimTime; ALL_STREAMS.len()],
+    budget: Budget,
 }
 
 impl Scheduler {
@@ -125,27 +129,47 @@ impl Scheduler {
             profile,
             interval: [None; ALL_STREAMS.len()],
             next_due: [SimTime::ZERO; ALL_STREAMS.len()],
+            budget: Budget::new(),
         };
         for st in ALL_STREAMS {
-            s.interval[st.index()] = interval_for_hz(default_rate_hz(profile, st));
+            s.interval[st.index()] = interval_for_hz(st, default_rate_hz(profile, st));
         }
+        s.interval[Stream::Heartbeat.index()] = Some(HEARTBEAT_INTERVAL);
         s
     }
 
     /// The streams due at `now`, in [`ALL_STREAMS`] order; each is rescheduled one interval
     /// later (or to `now + interval` if it fell behind by more than one interval).
+    ///
+    /// HEARTBEAT is always sent when due. Every other due stream takes a token of the link's
+    /// budget; when the budget runs out, the streams that waited longest are sent and the rest
+    /// are dropped for this interval (rescheduled as if sent).
     pub fn due(&mut self, now: SimTime) -> Vec<Stream> {
-        let mut out = Vec::new();
+        self.budget.refill(now);
+        let mut due: Vec<(SimTime, Stream)> = Vec::new();
         for st in ALL_STREAMS {
             let i = st.index();
             let Some(iv) = self.interval[i] else { continue };
             if self.next_due[i] <= now {
-                out.push(st);
+                due.push((self.next_due[i], st));
                 let next = self.next_due[i] + iv;
                 self.next_due[i] = if next <= now { now + iv } else { next };
             }
         }
-        out
+        // Longest-waiting first (stable: ties keep ALL_STREAMS order).
+        due.sort_by_key(|(t, _)| *t);
+        let mut sent = [false; ALL_STREAMS.len()];
+        for (_, st) in &due {
+            sent[st.index()] = *st == Stream::Heartbeat || self.budget.try_take();
+        }
+        ALL_STREAMS.into_iter().filter(|s| sent[s.index()]).collect()
+    }
+
+    /// Charges `n` messages that were sent on this link besides telemetry (replies, ACKs,
+    /// STATUSTEXT) to its budget: they are never dropped, but telemetry yields to them.
+    pub fn charge(&mut self, n: u64, now: SimTime) {
+        self.budget.refill(now);
+        self.budget.charge(n);
     }
 
     /// The earliest time any stream is due.
@@ -158,22 +182,38 @@ impl Scheduler {
     }
 
     /// SET_MESSAGE_INTERVAL semantics: `interval_us` −1 disables, 0 restores the default,
-    /// > 0 sets it. Returns false if the stream is unknown (the caller refuses).
-    pub fn set_interval_us(&mut self, message_id: u32, interval_us: f32, now: SimTime) -> bool {
-        let Some(st) = Stream::from_message_id(message_id) else { return false };
-        if !interval_us.is_finite() {
-            return false;
+    /// > 0 sets it, raised to the stream's floor ([`super::rates::min_interval`]). Returns the
+    /// interval now in force (`None` = disabled).
+    ///
+    /// # Errors
+    /// [`IntervalError::HeartbeatFixed`] for HEARTBEAT (any value), `UnknownMessage` for a
+    /// message hexpilot does not stream, `BadInterval` for NaN, ±inf or a negative value other
+    /// than −1. Nothing changes then.
+    pub fn set_interval_us(
+        &mut self,
+        message_id: u32,
+        interval_us: f32,
+        now: SimTime,
+    ) -> Result<Option<SimDuration>, IntervalError> {
+        let st = Stream::from_message_id(message_id)
+            .ok_or(IntervalError::UnknownMessage { message_id })?;
+        if st == Stream::Heartbeat {
+            return Err(IntervalError::HeartbeatFixed { interval_us });
+        }
+        if !interval_us.is_finite() || (interval_us < 0.0 && interval_us != -1.0) {
+            return Err(IntervalError::BadInterval { message_id, interval_us });
         }
         let i = st.index();
         self.interval[i] = if interval_us < 0.0 {
             None
         } else if interval_us == 0.0 {
-            interval_for_hz(default_rate_hz(self.profile, st))
+            interval_for_hz(st, default_rate_hz(self.profile, st))
         } else {
-            Some(SimDuration((interval_us as u64).max(1)))
+            // f32 → u64 saturates; 1e9 µs and more are simply slow.
+            Some(SimDuration(interval_us as u64).max(min_interval(st)))
         };
         self.next_due[i] = now;
-        true
+        Ok(self.interval[i])
     }
 
     /// The current interval of a stream in µs for MESSAGE_INTERVAL: −1 disabled, 0 unknown.
@@ -188,18 +228,19 @@ impl Scheduler {
     }
 
     /// REQUEST_DATA_STREAM semantics (ArduPilot's stream groups; PX4 ignores the message).
-    /// HEARTBEAT is never changed. `rate_hz` 0 with start restores defaults for the group.
+    /// HEARTBEAT is never changed. `rate_hz` 0 with start restores defaults for the group;
+    /// rates above a stream's floor are clamped to it (65535 Hz asks for 100 Hz at most).
     pub fn request_data_stream(&mut self, stream_id: u8, rate_hz: u16, start: bool, now: SimTime) {
         for st in data_stream_group(stream_id) {
-            let id = st.message_id();
-            let us = if !start {
-                -1.0
+            let i = st.index();
+            self.interval[i] = if !start {
+                None
             } else if rate_hz == 0 {
-                0.0
+                interval_for_hz(*st, default_rate_hz(self.profile, *st))
             } else {
-                1e6 / f32::from(rate_hz)
+                interval_for_hz(*st, f64::from(rate_hz))
             };
-            self.set_interval_us(id, us, now);
+            self.next_due[i] = now;
         }
     }
 }
@@ -257,15 +298,25 @@ mod tests {
     #[test]
     fn set_interval_disable_default_and_unknown() {
         let mut s = Scheduler::new(LinkProfile::Normal);
-        assert!(s.set_interval_us(245, 200_000.0, SimTime::ZERO));
+        let t0 = SimTime::ZERO;
+        assert_eq!(s.set_interval_us(245, 200_000.0, t0), Ok(Some(SimDuration(200_000))));
         assert_eq!(s.interval_us(245), 200_000);
-        assert!(s.set_interval_us(245, -1.0, SimTime::ZERO));
+        assert_eq!(s.set_interval_us(245, -1.0, t0), Ok(None));
         assert_eq!(s.interval_us(245), -1);
         assert_eq!(count(&mut s, Stream::ExtendedSysState, 3), 0);
-        assert!(s.set_interval_us(245, 0.0, SimTime::ZERO));
+        assert!(s.set_interval_us(245, 0.0, t0).is_ok());
         assert_eq!(s.interval_us(245), 1_000_000);
-        assert!(!s.set_interval_us(9999, 1000.0, SimTime::ZERO));
-        assert!(!s.set_interval_us(33, f32::NAN, SimTime::ZERO));
+        assert_eq!(
+            s.set_interval_us(9999, 1000.0, t0),
+            Err(IntervalError::UnknownMessage { message_id: 9999 })
+        );
+        assert!(matches!(
+            s.set_interval_us(33, f32::NAN, t0),
+            Err(IntervalError::BadInterval { .. })
+        ));
+        assert!(matches!(s.set_interval_us(33, -2.0, t0), Err(IntervalError::BadInterval { .. })));
+        assert_eq!(s.set_interval_us(33, 1.0, t0), Ok(Some(super::super::rates::FAST_FLOOR)));
+        assert_eq!(s.interval_us(33), 10_000, "a 1 us interval is raised to the floor");
         s.request_data_stream(0, 0, false, SimTime::ZERO);
         assert_eq!(s.interval_us(33), -1);
         assert_eq!(s.interval_us(0), 1_000_000, "heartbeat is never switched off");
