@@ -181,9 +181,9 @@ impl Scheduler {
             .min()
     }
 
-    /// SET_MESSAGE_INTERVAL semantics: `interval_us` −1 disables, 0 restores the default,
-    /// > 0 sets it, raised to the stream's floor ([`super::rates::min_interval`]). Returns the
-    /// interval now in force (`None` = disabled).
+    /// SET_MESSAGE_INTERVAL semantics: `interval_us` −1 disables, 0 restores the default, a
+    /// positive value sets it, raised to the stream's floor ([`super::rates::min_interval`]).
+    /// Returns the interval now in force (`None` = disabled).
     ///
     /// # Errors
     /// [`IntervalError::HeartbeatFixed`] for HEARTBEAT (any value), `UnknownMessage` for a
