@@ -28,10 +28,12 @@ pub enum Field {
     Y,
     /// z / altitude (MAV_MISSION_INVALID_PARAM7).
     Z,
+    /// param2 (MAV_MISSION_INVALID_PARAM2).
+    Param2,
 }
 
-/// Why an item list is refused. `Display` is the long log line; [`ValidationError::short`]
-/// is the ≤ 50-character STATUSTEXT.
+/// Why an item list is refused. `Display` is the full one-line reason (send it as a chunked
+/// STATUSTEXT); [`ValidationError::short`] is a ≤ 50-byte version for a single STATUSTEXT.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ValidationError {
     /// Item `index` carries seq `seq` (or a different list kind).
@@ -101,6 +103,9 @@ pub enum ValidationError {
     /// The fence items do not form a valid fence.
     #[error("{0}")]
     Fence(#[from] FenceError),
+    /// The list is well-formed but cannot be flown ([`super::feasibility`]).
+    #[error("{0}")]
+    Infeasible(super::feasibility::Infeasible),
 }
 
 impl ValidationError {
@@ -121,6 +126,7 @@ impl ValidationError {
                 FenceError::BadCoordinate { .. } => Field::X,
                 FenceError::NotAFenceCommand { .. } => Field::Command,
             },
+            ValidationError::Infeasible(e) => e.field(),
         }
     }
 
@@ -150,6 +156,7 @@ impl ValidationError {
                 format!("Item {seq}: DO_JUMP target {target} not in list")
             }
             ValidationError::Fence(f) => fence_short(f),
+            ValidationError::Infeasible(e) => e.short(),
         };
         truncate_50(s)
     }

@@ -69,6 +69,7 @@ fn result_for(field: Field) -> MavMissionResult {
         Field::Frame => MavMissionResult::MAV_MISSION_UNSUPPORTED_FRAME,
         Field::Command => MavMissionResult::MAV_MISSION_UNSUPPORTED,
         Field::Param1 => MavMissionResult::MAV_MISSION_INVALID_PARAM1,
+        Field::Param2 => MavMissionResult::MAV_MISSION_INVALID_PARAM2,
         Field::X => MavMissionResult::MAV_MISSION_INVALID_PARAM5_X,
         Field::Y => MavMissionResult::MAV_MISSION_INVALID_PARAM6_Y,
         Field::Z => MavMissionResult::MAV_MISSION_INVALID_PARAM7,
