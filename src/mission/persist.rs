@@ -8,6 +8,7 @@
 use super::item::{MissionItem, MissionKind};
 use super::store::MissionStore;
 use super::validate::ValidationError;
+use crate::persist::SaveError;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use thiserror::Error;
@@ -18,10 +19,10 @@ pub const FILE_NAME: &str = "missions.json";
 /// The on-disk format version written by [`save`].
 const FORMAT: u32 = 1;
 
-/// Why the mission file could not be saved or loaded.
+/// Why the mission file could not be loaded.
 #[derive(Debug, Error)]
 pub enum PersistError {
-    /// Reading or writing failed.
+    /// Reading failed.
     #[error("mission file {path}: {source}; check the --state-dir directory and its permissions")]
     Io {
         /// The file.
@@ -120,11 +121,12 @@ pub fn path_in(dir: &Path) -> PathBuf {
     dir.join(FILE_NAME)
 }
 
-/// Writes the store's mission and fence to `dir/missions.json` atomically.
+/// Writes the store's mission and fence to `dir/missions.json` atomically. On error the old
+/// file is unchanged, so the caller must not report the new lists as stored.
 ///
 /// # Errors
-/// [`PersistError::Io`] when the directory or file cannot be written.
-pub fn save(dir: &Path, store: &MissionStore) -> Result<(), PersistError> {
+/// [`SaveError`] naming the file, the failed step and the OS error.
+pub fn save(dir: &Path, store: &MissionStore) -> Result<(), SaveError> {
     let path = path_in(dir);
     let file = StoredFile {
         format: FORMAT,
@@ -134,9 +136,12 @@ pub fn save(dir: &Path, store: &MissionStore) -> Result<(), PersistError> {
         mission: store.items(MissionKind::Mission).iter().map(StoredItem::from).collect(),
         fence: store.items(MissionKind::Fence).iter().map(StoredItem::from).collect(),
     };
-    let bytes = serde_json::to_vec_pretty(&file)
-        .map_err(|e| PersistError::Io { path: path.clone(), source: std::io::Error::other(e) })?;
-    crate::persist::atomic_write(&path, &bytes).map_err(|source| PersistError::Io { path, source })
+    let bytes = serde_json::to_vec_pretty(&file).map_err(|e| SaveError {
+        path: path.clone(),
+        step: "encoding the lists",
+        source: std::io::Error::other(e),
+    })?;
+    crate::persist::save(&path, &bytes)
 }
 
 /// Reads `dir/missions.json`; a missing file is an empty store.

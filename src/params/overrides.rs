@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 use super::file::ParamFileError;
 use super::store::ParamStore;
+use crate::persist::SaveError;
 
 /// File name of the overrides inside the state directory.
 pub const OVERRIDES_FILE: &str = "params.params";
@@ -47,11 +48,11 @@ impl ParamStore {
     }
 
     /// Writes the values that differ from the baseline to `<dir>/params.params` atomically
-    /// (an empty table when nothing changed).
+    /// (an empty table when nothing changed). On error the old file is unchanged.
     ///
     /// # Errors
-    /// I/O errors from [`crate::persist::atomic_write`].
-    pub fn save_overrides(&self, dir: &Path) -> std::io::Result<()> {
+    /// [`SaveError`] naming the file, the failed step and the OS error.
+    pub fn save_overrides(&self, dir: &Path) -> Result<(), SaveError> {
         let rows = self.differs_from_baseline();
         let text = super::file::render_params_file(
             &["hexpilot parameter overrides (values changed at run time); written atomically"],
@@ -59,6 +60,6 @@ impl ParamStore {
             1,
             &rows,
         );
-        crate::persist::atomic_write(&overrides_path(dir), text.as_bytes())
+        crate::persist::save(&overrides_path(dir), text.as_bytes())
     }
 }
