@@ -36,6 +36,10 @@ bench: build venv
 	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/boot_time.py
 	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/flight_bench.py
 
+## Soak/fuzz a real vehicle with 10^6 datagrams: heartbeat gaps, RSS, state, SIGTERM (one line).
+fuzz: build venv
+	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/fuzz/soak.py --count 1000000
+
 fmt:
 	$(CARGO) fmt --all
 
