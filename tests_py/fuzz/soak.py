@@ -37,8 +37,12 @@ sys.path.insert(0, str(HERE.parent))
 sys.path.insert(0, str(HERE))
 
 import frames  # noqa: E402
-import helpers  # noqa: E402
-from helpers import mavlink  # noqa: E402
+
+try:  # the test support package, or the single module it was split from
+    import hexpilot_test as helpers  # noqa: E402
+except ImportError:
+    import helpers  # noqa: E402
+mavlink = helpers.mavlink
 from pymavlink.dialects.v20 import common as mav2  # noqa: E402
 
 SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)
