@@ -170,7 +170,7 @@ impl World {
                 Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED)
             }
             Err(e) => {
-                self.say(MavSeverity::MAV_SEVERITY_WARNING, &e.to_string(), out);
+                self.say(Severity::Warning, &e.to_string(), out);
                 Verdict::with(MavResult::MAV_RESULT_DENIED)
             }
         }
