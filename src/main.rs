@@ -44,8 +44,8 @@ fn main() -> ExitCode {
     cli::init_tracing();
     let result = match cli.cmd {
         Command::Run(args) => cli::run::run(args),
-        Command::Plan(args) => cli::files::plan(args),
-        Command::Smooth(args) => cli::files::smooth(args),
+        Command::Plan(args) => cli::plan::plan(args),
+        Command::Smooth(args) => cli::smooth::smooth(args),
         Command::Fly(args) => cli::fly::fly(args),
     };
     match result {

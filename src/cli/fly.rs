@@ -290,7 +290,7 @@ impl Flight {
             let mut zones = ZoneNe::from_fence(&self.fence, &self.frame);
             zones.retain(|z| !z.inclusion); // the picture fills no-flight zones only
             let zones = zone_outlines(&zones);
-            let svg = hexpilot::smoothing::svg::svg_with_legend(
+            let svg = super::svg::traj::svg_with_legend(
                 &self.waypoints_ne,
                 &self.track_ne,
                 &zones,

@@ -1,7 +1,14 @@
-//! Subcommand implementations (the binary's thin shell over the library).
+//! Subcommand implementations (the binary's thin shell over the library): the command line,
+//! the wall clock and every file output. The library's core stays pure.
 pub mod files;
 pub mod fly;
+pub mod json;
+pub mod plan;
 pub mod run;
+pub mod smooth;
+pub mod svg;
+#[cfg(test)]
+mod test_paths;
 
 /// Logs to stderr; `RUST_LOG` overrides the default `info` level.
 pub fn init_tracing() {

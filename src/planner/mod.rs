@@ -4,17 +4,16 @@
 //!
 //! Pure: no I/O, no clock. Entry points: [`plan_mission`] (leg by leg from a start state),
 //! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
-//! from a file). `cli::run_plan` is the shell for `hexpilot plan`. See `docs/planner.md`.
+//! from a file). The shell of `hexpilot plan` (files, wall clock, JSON and SVG) is the binary's
+//! `cli::plan`. See `docs/planner.md`.
 
 mod assemble;
-pub mod cli;
 pub mod config;
 pub mod error;
 mod expand;
 pub mod fastdiv;
 pub mod heuristic;
 pub mod hex;
-pub mod json;
 pub mod lattice;
 pub mod mission;
 pub mod moves;
@@ -25,7 +24,6 @@ pub mod route;
 pub mod search;
 pub mod search_chain;
 pub mod speed;
-pub mod svg;
 pub mod zones;
 
 pub use config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};

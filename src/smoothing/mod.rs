@@ -7,10 +7,7 @@
 //! the last point is passed within its acceptance radius, or a time limit of
 //! `2 × planned duration + 120 s` is hit (then `finished` is false).
 
-pub mod cli;
 pub mod geometry;
-pub mod svg;
-pub mod traj_json;
 
 use crate::control::Gains;
 use crate::dynamics::{Airframe, SimConfig};
@@ -67,14 +64,6 @@ pub enum SmoothError {
     /// The closed loop failed.
     #[error("smoothing failed: {0}")]
     Sim(#[from] crate::guidance::SimError),
-    /// Writing an output failed.
-    #[error("could not write {path}: {reason}; check the directory exists and is writable")]
-    Write {
-        /// The file.
-        path: String,
-        /// The I/O error.
-        reason: String,
-    },
 }
 
 /// Smooths `path` with `airframe` and `gains` at time step `step_s` (seconds).

@@ -2,9 +2,9 @@
 //! red, inclusion green outline), the waypoints and the path coloured by speed (blue slow, red
 //! fast), north up.
 
-use super::hex::{Hex, circumradius_m};
-use super::plan::{Maneuver, Plan};
-use super::zones::{ShapeNe, ZoneNe};
+use hexpilot::planner::hex::{Hex, circumradius_m};
+use hexpilot::planner::zones::{ShapeNe, ZoneNe};
+use hexpilot::planner::{Maneuver, Plan};
 use std::collections::BTreeSet;
 use std::fmt::Write;
 

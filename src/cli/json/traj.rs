@@ -3,8 +3,8 @@
 //! "yaw_deg"}], "stats":{"smooth_ms","max_cross_track_m","duration_s"}}`.
 //! `alt_m` is relative to home (−NED down); `yaw_deg` is in [0, 360).
 
-use super::{SmoothResult, TrajSample};
-use crate::geo::LocalFrame;
+use hexpilot::geo::LocalFrame;
+use hexpilot::smoothing::{SmoothResult, TrajSample};
 use serde::Serialize;
 
 #[derive(Serialize)]
@@ -89,4 +89,64 @@ pub fn traj_json(
         },
     };
     serde_json::to_string(&doc).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::test_paths::{home, small_path};
+    use hexpilot::control::Gains;
+    use hexpilot::dynamics::Airframe;
+    use hexpilot::geo::GeoPoint;
+    use hexpilot::smoothing::smooth;
+
+    #[test]
+    fn traj_json_has_exactly_the_contract_keys_and_consistent_values() {
+        let path = small_path();
+        let r = smooth(&path, &Airframe::default(), &Gains::default(), 0.02).expect("smooth");
+        let frame = home();
+        let text = traj_json(&r, &frame, 1.5, 0.1);
+        let v: serde_json::Value = serde_json::from_str(&text).expect("valid JSON");
+        let top: Vec<&str> = v.as_object().expect("object").keys().map(|k| k.as_str()).collect();
+        assert_eq!(top, ["samples", "stats"]);
+        let stats = v["stats"].as_object().expect("stats");
+        let mut keys: Vec<&str> = stats.keys().map(|k| k.as_str()).collect();
+        keys.sort_unstable();
+        assert_eq!(keys, ["duration_s", "max_cross_track_m", "smooth_ms"]);
+        assert_eq!(v["stats"]["smooth_ms"], 1.5);
+        let samples = v["samples"].as_array().expect("samples");
+        let mut want = [
+            "t_s",
+            "lat",
+            "lon",
+            "alt_m",
+            "vn_mps",
+            "ve_mps",
+            "vd_mps",
+            "roll_deg",
+            "pitch_deg",
+            "yaw_deg",
+        ];
+        want.sort_unstable();
+        for s in samples {
+            let mut k: Vec<&str> =
+                s.as_object().expect("sample").keys().map(|k| k.as_str()).collect();
+            k.sort_unstable();
+            assert_eq!(k, want);
+        }
+        // Spacing at least 0.1 s, first and last kept; values match the samples.
+        assert!(samples.len() > 10 && samples.len() < r.samples.len());
+        let last = r.samples.last().expect("samples");
+        let j = &samples[samples.len() - 1];
+        assert_eq!(j["t_s"].as_f64(), Some(last.t_s));
+        assert!((j["alt_m"].as_f64().expect("alt") + last.pos_ned_m.z).abs() < 1e-9);
+        let geo = GeoPoint {
+            lat_deg: j["lat"].as_f64().expect("lat"),
+            lon_deg: j["lon"].as_f64().expect("lon"),
+            alt_amsl_m: 100.0 + j["alt_m"].as_f64().expect("alt"),
+        };
+        assert!((frame.to_ned_m(geo) - last.pos_ned_m).norm() < 1e-3);
+        let yaw = j["yaw_deg"].as_f64().expect("yaw");
+        assert!((0.0..360.0).contains(&yaw));
+    }
 }

@@ -101,3 +101,22 @@ fn draw(
     out.push_str("</svg>\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn svg_draws_zones_plan_and_trajectory() {
+        let zones = vec![
+            vec![(10.0, 10.0), (20.0, 10.0), (20.0, 20.0)],
+            vec![(50.0, 0.0), (60.0, 0.0), (60.0, 5.0)],
+        ];
+        let text =
+            svg(&[(0.0, 0.0), (100.0, 0.0)], &[(0.0, 0.0), (50.0, 1.0), (100.0, 0.0)], &zones);
+        assert!(text.starts_with("<svg"));
+        assert_eq!(text.matches("<polygon").count(), 2);
+        assert_eq!(text.matches("<polyline").count(), 2);
+        assert!(text.trim_end().ends_with("</svg>"));
+    }
+}

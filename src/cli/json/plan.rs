@@ -4,7 +4,7 @@
 //! "speed_max_mps","speed_mps","t_s"}], "limits":{"accel_mps2","decel_mps2","cell_m","level_m"},
 //! "stats":{"expansions","plan_ms","length_m","duration_s"}}`.
 
-use super::plan::Plan;
+use hexpilot::planner::Plan;
 use serde_json::{Value, json};
 
 /// The plan as `plan.json`; `plan_ms` is the wall time the caller measured.
