@@ -13,13 +13,12 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::fence::{Fence, Shape, Zone};
 use hexpilot::planner::config::{Heuristic, PlannerConfig, SpeedAlgorithm};
-use hexpilot::planner::lattice::{Lattice, Window};
-use hexpilot::planner::mission::queue_span;
-use hexpilot::planner::moves::{Limits, MoveTable};
-use hexpilot::planner::search::{LegPath, LegQuery, Searcher, State};
-use hexpilot::planner::speed::Interval;
+use hexpilot::planner::internals::{
+    Interval, Lattice, LegPath, LegQuery, Limits, MoveTable, Searcher, State, Window,
+    plan_on_lattice, queue_span,
+};
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
-use hexpilot::planner::{StartState, Waypoint, plan_mission, plan_on_lattice};
+use hexpilot::planner::{StartState, Waypoint, plan_mission};
 use nalgebra::Vector3;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};

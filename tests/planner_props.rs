@@ -2,16 +2,13 @@
 
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::planner::config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
-use hexpilot::planner::heuristic::GoalHeuristic;
 use hexpilot::planner::hex::{HEADINGS, Hex, is_diagonal, step_len_cells, turned};
-use hexpilot::planner::lattice::{Lattice, Window};
-use hexpilot::planner::moves::{Limits, MoveTable};
-use hexpilot::planner::search::{LegQuery, Searcher, State};
-use hexpilot::planner::speed::{
-    Dynamics, Interval, Step, StepKind, check_profile, exact_chain, faithful_chain,
+use hexpilot::planner::internals::{
+    GoalHeuristic, Interval, Lattice, LegQuery, Limits, MoveTable, Searcher, State, Step, StepKind,
+    Window, check_profile, exact_chain, faithful_chain, plan_on_lattice,
 };
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
-use hexpilot::planner::{Maneuver, Plan, PlanError, StartState, Waypoint, plan_on_lattice};
+use hexpilot::planner::{Dynamics, Maneuver, Plan, PlanError, StartState, Waypoint};
 use proptest::prelude::*;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};

@@ -5,9 +5,8 @@ use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::fence::{Fence, Shape, Zone};
 use hexpilot::mission::item::{MissionItem, MissionKind, cmd, frame};
 use hexpilot::planner::config::{Heuristic, PlannerConfig};
-use hexpilot::planner::heuristic::GoalHeuristic;
 use hexpilot::planner::hex::{Hex, heading_from_deg};
-use hexpilot::planner::lattice::{Lattice, Window};
+use hexpilot::planner::internals::{GoalHeuristic, Lattice, Window};
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
 use hexpilot::planner::{
     Maneuver, PlanError, StartState, VehicleMode, Waypoint, plan_items, plan_mission,

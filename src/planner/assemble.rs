@@ -3,14 +3,14 @@
 //! targets, backward, maxima; faithful: the intervals the search stored), its final check,
 //! and time stamps and positions.
 
-use super::PlanError;
 use super::config::{PlannerConfig, SpeedAlgorithm, VehicleMode};
+use super::error::PlanError;
 use super::hex::{HEADINGS, Hex, STEP, heading_deg, step_len_cells};
 use super::lattice::Lattice;
 use super::moves::{Limits, MOVES};
-use super::plan::{ChainPoint, LegInfo, Maneuver, Plan, PlanPoint, exact_profile, segment_time_s};
+use super::plan::{LegInfo, Maneuver, Plan, PlanPoint};
 use super::search::{LegPath, State};
-use super::speed::{Interval, Step, StepKind, alg1, check_profile};
+use super::speed::{Dynamics, Interval, Step, StepKind, alg1, backward, check_profile};
 use crate::geo::LocalFrame;
 use nalgebra::Vector3;
 
@@ -179,4 +179,64 @@ pub(super) fn finish(
         cell_m: cfg.cell_m,
         level_m: cfg.level_m,
     })
+}
+
+/// A chain point before speeds are chosen.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainPoint {
+    /// The cell.
+    pub hex: Hex,
+    /// Global level index.
+    pub level: i32,
+    /// Heading index.
+    pub heading: usize,
+    /// The maneuver and its limits.
+    pub step: Step,
+    /// Interval stored by the search (faithful mode) or forward interval.
+    pub search_iv: Interval,
+    /// Target interval at this point (leg goals), if any.
+    pub target: Option<Interval>,
+    /// Leg index.
+    pub leg: usize,
+    /// Geometric length of the maneuver (Pitch: vertical or climbing length), m.
+    pub len_m: f64,
+}
+
+/// Speed interval and chosen speed per point: exact (forward with targets, backward, maxima).
+///
+/// # Errors
+/// The index of the first point whose interval is empty.
+pub fn exact_profile(
+    start: Interval,
+    chain: &[ChainPoint],
+    dy: Dynamics,
+) -> Result<Vec<Interval>, usize> {
+    let steps: Vec<Step> = chain.iter().map(|c| c.step).collect();
+    let mut iv = Vec::with_capacity(chain.len());
+    let mut prev = start;
+    for (i, c) in chain.iter().enumerate() {
+        let mut cur =
+            if i == 0 { start.intersect(c.step.lim) } else { alg1(prev, &c.step, dy) }.ok_or(i)?;
+        if let Some(t) = c.target {
+            cur = cur.intersect(t).ok_or(i)?;
+        }
+        iv.push(cur);
+        prev = cur;
+    }
+    backward(&mut iv, &steps, dy)?;
+    Ok(iv)
+}
+
+/// Duration of maneuver `step` from speed `v0` to `v1`, s.
+pub fn segment_time_s(step: &Step, len_m: f64, v0: f64, v1: f64, dy: Dynamics, vz_mps: f64) -> f64 {
+    match step.kind {
+        StepKind::Start | StepKind::Turn => 0.0,
+        StepKind::Pitch => len_m / v1.max(vz_mps),
+        StepKind::Straight if v0 + v1 > 1e-9 => 2.0 * len_m / (v0 + v1),
+        StepKind::Straight => {
+            let (a, d) = (dy.accel_mps2, dy.decel_mps2);
+            let peak = (2.0 * len_m * a * d / (a + d)).sqrt();
+            peak / a + peak / d
+        }
+    }
 }

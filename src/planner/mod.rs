@@ -6,28 +6,52 @@
 //! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
 //! from a file). The shell of `hexpilot plan` (files, wall clock, JSON and SVG) is the binary's
 //! `cli::plan`. See `docs/planner.md`.
+//!
+//! # Public surface
+//! Planning ([`plan_mission`], [`plan_to`], [`plan_items`], [`route_from_items`]), its
+//! configuration ([`config`]), its result ([`plan`]) and error ([`PlanError`]), and the
+//! geometry the rest of the crate draws or checks with: the hex grid ([`hex`]) and the fence
+//! zones in local metres ([`zones`]).
+//!
+//! # Internals (private)
+//! `mission` → `legs` (one search per leg on a built `lattice`) → `search` (A*: `state` ids,
+//! `query`, `expand`, `nodes`, `queue`, `heuristic`, and `chain` for Algorithm 2) → `assemble`
+//! (maneuver chain, speed profile, time stamps); `moves` (macro moves, costs, limits) and
+//! `speed` (intervals, Algorithms 1 and 2) underneath. `route` turns mission items into goals.
+//! The property tests and `benches/planner.rs` reach the search through [`internals`], which is
+//! hidden from the docs and not part of the API.
 
 mod assemble;
 pub mod config;
-pub mod error;
-mod expand;
-pub mod fastdiv;
-pub mod heuristic;
+mod error;
 pub mod hex;
-pub mod lattice;
+mod lattice;
+mod legs;
 pub mod mission;
-pub mod moves;
-pub mod nodes;
+mod moves;
 pub mod plan;
-pub mod queue;
-pub mod route;
-pub mod search;
-pub mod search_chain;
-pub mod speed;
+mod route;
+mod search;
+mod speed;
+mod waypoint;
 pub mod zones;
 
 pub use config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
 pub use error::PlanError;
-pub use mission::{StartState, Waypoint, plan_mission, plan_on_lattice, plan_to};
-pub use plan::{Maneuver, Plan, PlanPoint};
+pub use mission::{StartState, Waypoint, plan_mission, plan_to};
+pub use plan::{LegInfo, Maneuver, Plan, PlanPoint};
 pub use route::{Route, plan_items, route_from_items};
+pub use speed::Dynamics;
+
+/// Not an API: the search internals that `tests/planner_props.rs`, `tests/planner_unit.rs` and
+/// `benches/planner.rs` drive directly (a lattice built by hand, one leg's A*, the speed
+/// algorithms on synthetic chains). Hidden from the docs; nothing else may use it.
+#[doc(hidden)]
+pub mod internals {
+    pub use super::lattice::{Lattice, Window};
+    pub use super::legs::{plan_on_lattice, queue_span};
+    pub use super::moves::{Limits, MoveTable};
+    pub use super::search::heuristic::GoalHeuristic;
+    pub use super::search::{LegPath, LegQuery, SearchFailure, Searcher, State};
+    pub use super::speed::{Interval, Step, StepKind, check_profile, exact_chain, faithful_chain};
+}

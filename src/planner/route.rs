@@ -13,8 +13,8 @@
 //!   the same with home as the land position.
 //! * Other commands are not flown by the planner and are skipped.
 
-use super::PlanError;
 use super::config::PlannerConfig;
+use super::error::PlanError;
 use super::mission::{StartState, Waypoint, plan_mission};
 use super::plan::{Maneuver, Plan, PlanPoint};
 use crate::geo::{GeoPoint, LocalFrame};

@@ -167,7 +167,8 @@ impl BucketQueue {
         self.cur_f = f0;
     }
 
-    /// Whether nothing is queued.
+    /// Whether nothing is queued (tests; the search stops when `pop` returns `None`).
+    #[cfg(test)]
     pub fn is_empty(&self) -> bool {
         self.cur.is_empty() && self.cur_list == NIL && self.in_ring == 0
     }

@@ -7,9 +7,11 @@
 //! (`c0` even, so a column's parity is the parity of `r`). A two-cell border is always blocked,
 //! so neighbour indices never leave the arrays.
 
-use super::fastdiv::Divisor;
-use super::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
-use super::zones::ZoneNe;
+mod fastdiv;
+
+use crate::planner::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
+use crate::planner::zones::ZoneNe;
+use fastdiv::Divisor;
 
 /// Border width in cells (blocked).
 pub const BORDER: usize = 2;

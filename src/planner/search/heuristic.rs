@@ -10,8 +10,8 @@
 //!   30° rays once diagonals exist.
 //! * `Zero`: Dijkstra.
 
-use super::config::{Heuristic, VehicleMode};
-use super::hex::Hex;
+use crate::planner::config::{Heuristic, VehicleMode};
+use crate::planner::hex::Hex;
 
 /// A heuristic bound to one goal.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -19,8 +19,8 @@
 //! All arrays are allocated zeroed, so pages the search never touches are never mapped: a
 //! deep leg touches 112 bytes per block it reaches, a tracking leg 208.
 
-use super::hex::HEADINGS;
-use super::moves::Sq;
+use crate::planner::hex::HEADINGS;
+use crate::planner::moves::Sq;
 
 const CLOSED: u32 = 1 << 31;
 const RELABELLED: u32 = 1 << 30;
@@ -96,14 +96,14 @@ impl NodeStore {
         self.start + id as usize
     }
 
-    /// The g of `id` if touched in this leg.
-    #[inline]
+    /// The g of `id` if touched in this leg (tests; the search unpacks hot words itself).
+    #[cfg(test)]
     pub fn g(&self, id: u32) -> Option<u32> {
         self.g_closed(id).map(|(g, _)| g)
     }
 
-    /// The g of `id` and whether it is closed, if touched in this leg.
-    #[inline]
+    /// The g of `id` and whether it is closed, if touched in this leg (tests).
+    #[cfg(test)]
     pub fn g_closed(&self, id: u32) -> Option<(u32, bool)> {
         self.unpack(self.hot_word(id))
     }
@@ -198,8 +198,8 @@ impl NodeStore {
         self.words[i] |= CLOSED;
     }
 
-    /// Whether `id` (touched in this leg) is closed.
-    #[inline]
+    /// Whether `id` (touched in this leg) is closed (tests).
+    #[cfg(test)]
     pub fn is_closed(&self, id: u32) -> bool {
         self.hot_word(id) & CLOSED != 0
     }

@@ -2,16 +2,17 @@
 //! queued. Generic over the open list, so the bucket queue and the binary heap each get their
 //! own code without a mode check per push.
 
-use super::config::{SpeedAlgorithm, VehicleMode};
+use super::chain::SearchChain;
 use super::heuristic::GoalHeuristic;
-use super::hex::{HEADINGS, Hex, STEP};
-use super::lattice::Lattice;
-use super::moves::{MOVES, MoveTable, Sq};
 use super::nodes::{NodeStore, SLOTS};
+use super::query::LegQuery;
 use super::queue::OpenList;
-use super::search::{LegQuery, State, block_id};
-use super::search_chain::SearchChain;
-use super::speed::alg2;
+use super::state::{State, block_id, offset};
+use crate::planner::config::{SpeedAlgorithm, VehicleMode};
+use crate::planner::hex::{HEADINGS, Hex};
+use crate::planner::lattice::Lattice;
+use crate::planner::moves::{MOVES, MoveTable, Sq};
+use crate::planner::speed::alg2;
 
 /// A legal successor about to be relaxed.
 #[derive(Debug, Clone, Copy)]
@@ -148,13 +149,6 @@ impl<Q: OpenList> Run<'_, Q> {
             alg2(&mut chain, (id, false), c.q.table.limits.dy);
         }
     }
-}
-
-/// The hex `k` steps from `hex` along heading `h`.
-#[inline]
-pub(super) fn offset(hex: Hex, h: usize, k: i32) -> Hex {
-    let (dq, dr) = STEP[h];
-    Hex::new(hex.q + k * dq, hex.r + k * dr)
 }
 
 /// The legal Pitch+Straight successor of `s` by move `mv` (7 up, 8 down): VTOL climbs in

@@ -16,124 +16,27 @@
 //! A state reached twice at equal g keeps the label with the larger maximum, then the smaller
 //! minimum, then the smaller move code, so labels do not depend on expansion order.
 
-use super::config::{Heuristic, SpeedAlgorithm, VehicleMode};
-use super::expand::{Ctx, Run, Turns, offset};
-use super::heuristic::GoalHeuristic;
-use super::hex::{HEADINGS, Hex, STEP, turned};
-use super::lattice::Lattice;
-use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
-use super::nodes::{NodeStore, SLOTS};
-use super::queue::{BucketQueue, HeapQueue, NO_LABEL, OpenList};
-use super::speed::Interval;
+mod chain;
+mod expand;
+pub(super) mod heuristic;
+mod nodes;
+mod query;
+mod queue;
+mod state;
 
-/// A state: local cell index, window level index, heading index.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct State {
-    /// Local cell index.
-    pub cell: usize,
-    /// Level index within the window.
-    pub lev: usize,
-    /// Heading index 0..12.
-    pub heading: usize,
-}
+pub use query::{LegPath, LegQuery, SearchFailure};
+pub use state::State;
 
-/// One leg's search problem.
-#[derive(Debug, Clone)]
-pub struct LegQuery {
-    /// Start state.
-    pub start: State,
-    /// Speed interval at the start, m/s.
-    pub start_iv: Interval,
-    /// Goal cell and level.
-    pub goal: (usize, usize),
-    /// Required arrival heading, if any.
-    pub goal_heading: Option<usize>,
-    /// Required speed interval at the goal, if any.
-    pub target: Option<Interval>,
-    /// Moves, costs and limits.
-    pub table: MoveTable,
-    /// Heuristic.
-    pub heuristic: Heuristic,
-    /// Speed algorithm.
-    pub speed_alg: SpeedAlgorithm,
-    /// Expansion budget.
-    pub budget: u32,
-}
-
-/// A found path.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LegPath {
-    /// States from start to goal.
-    pub states: Vec<State>,
-    /// Move code that produced each state (`START_MOVE` for the start).
-    pub moves: Vec<u8>,
-    /// Stored interval of each state at the end of the search, m/s.
-    pub intervals: Vec<Interval>,
-    /// Path cost in cost units.
-    pub cost: u32,
-    /// Expanded states.
-    pub expansions: u32,
-}
-
-/// Why a leg search failed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SearchFailure {
-    /// The open list ran empty.
-    Unreachable {
-        /// Expanded states.
-        expansions: u32,
-        /// Geometrically legal moves rejected by the speed limits.
-        speed_rejects: u32,
-    },
-    /// The budget was exhausted.
-    OverBudget {
-        /// Expanded states.
-        expansions: u32,
-    },
-}
-
-impl State {
-    /// The dense id. A state is stored under its *anchor*, the cell its final Straight started
-    /// from (one step back along the heading): `id = ((anchor · nlev) + level) · 16 + heading`
-    /// (slots 12–15 of a block are unused). All same-level successors of a state in cell `c`
-    /// are then anchored at `c`, i.e. lie in one block, instead of in seven different cells.
-    pub fn id(self, lat: &Lattice) -> u32 {
-        let anchor = lat.step(self.cell, turned(self.heading, 6));
-        block_id(lat.win.nlev, self.lev, anchor) + self.heading as u32
-    }
-    /// From a dense id.
-    pub fn from_id(id: u32, lat: &Lattice) -> State {
-        decode(lat, id).0
-    }
-}
-
-/// The first id of the block of nodes anchored at `(lev, anchor)`.
-#[inline]
-pub(super) fn block_id(nlev: usize, lev: usize, anchor: usize) -> u32 {
-    ((anchor * nlev + lev) as u32) << 4
-}
-
-/// The state of `id` and the hex of its cell.
-#[inline]
-fn decode(lat: &Lattice, id: u32) -> (State, Hex) {
-    let (anchor, lev) = lat.levs.div_rem(id >> 4);
-    let (anchor, lev, heading) = (anchor as usize, lev as usize, (id & 15) as usize);
-    let ha = lat.hex_of(anchor);
-    let cell = lat.step_par(anchor, (ha.r & 1) as usize, heading);
-    (State { cell, lev, heading }, offset(ha, heading, 1))
-}
-
-/// The predecessor of `s` reached by move `mv` (inverse of the successor rule).
-pub fn parent_state(lat: &Lattice, mode: VehicleMode, s: State, mv: u8) -> Option<State> {
-    let (k, dl) = MOVES[mv as usize];
-    let (dq, dr) = STEP[s.heading];
-    let back = if mode == VehicleMode::Ctol && dl != 0 { 2 } else { 1 };
-    let h = lat.hex_of(s.cell);
-    let ph = Hex::new(h.q - back * dq, h.r - back * dr);
-    let lev = s.lev as i32 - dl;
-    (lev >= 0).then_some(())?;
-    Some(State { cell: lat.cell_of(ph)?, lev: lev as usize, heading: turned(s.heading, -k) })
-}
+use crate::planner::config::{Heuristic, SpeedAlgorithm};
+use crate::planner::hex::{HEADINGS, turned};
+use crate::planner::lattice::Lattice;
+use crate::planner::moves::{MOVES, START_MOVE, Sq};
+use crate::planner::speed::Interval;
+use expand::{Ctx, Run, Turns};
+use heuristic::GoalHeuristic;
+use nodes::{NodeStore, SLOTS};
+use queue::{BucketQueue, HeapQueue, NO_LABEL, OpenList};
+use state::{block_id, decode, parent_state};
 
 /// The reusable search memory for one lattice.
 #[derive(Debug)]
@@ -337,8 +240,8 @@ mod tests {
     use super::*;
     use crate::planner::config::PlannerConfig;
     use crate::planner::lattice::Window;
-    use crate::planner::mission::queue_span;
-    use crate::planner::moves::Limits;
+    use crate::planner::legs::queue_span;
+    use crate::planner::moves::{Limits, MoveTable};
     use crate::planner::zones::{ShapeNe, ZoneNe};
 
     /// The deep search stores no intervals: its queue entries carry them and the path replays

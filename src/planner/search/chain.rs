@@ -6,12 +6,12 @@
 //! or Pitch keeps the envelope unchanged, so the recomputed value equals what Algorithm 2 would
 //! have stored there.
 
-use super::hex::step_len_cells;
-use super::lattice::Lattice;
-use super::moves::{MOVES, MoveTable, START_MOVE, Sq};
 use super::nodes::NodeStore;
-use super::search::{State, parent_state};
-use super::speed::{Interval, SpeedChain, Step, StepKind, alg1};
+use super::state::{State, parent_state};
+use crate::planner::hex::step_len_cells;
+use crate::planner::lattice::Lattice;
+use crate::planner::moves::{MOVES, MoveTable, START_MOVE, Sq};
+use crate::planner::speed::{Interval, SpeedChain, Step, StepKind, alg1};
 
 /// A view of the node store as chains.
 pub struct SearchChain<'a> {
