@@ -1,4 +1,4 @@
-//! QGroundControl `.plan` JSON: `mission.items` (SimpleItem: command, frame, params[7],
+//! QGroundControl `.plan` JSON: `mission.items` (SimpleItem: command, frame, `params[7]`,
 //! autoContinue), `mission.plannedHomePosition` `[lat, lon, alt AMSL]`, and `geoFence`
 //! (`polygons[].polygon` `[[lat, lon], ...]` with `inclusion`, `circles[].circle` `{center,
 //! radius}` with `inclusion`). `null` params (QGroundControl's NaN) become NaN.
@@ -85,7 +85,7 @@ fn simple_item(it: &Value, index: usize, seq: u16) -> Result<MissionItem, Missio
     Ok(make_item(seq, frame_no, command, autocontinue, &p, MissionKind::Mission))
 }
 
-/// Builds an item from params[7]; x/y are degE7 for global frames, else integer params.
+/// Builds an item from `params[7]`; x/y are degE7 for global frames, else integer params.
 pub(super) fn make_item(
     seq: u16,
     frame_no: u8,
