@@ -13,15 +13,7 @@ use std::path::{Path, PathBuf};
 
 /// The thin shell: the only files that may read the wall clock, own sockets or use tokio. An
 /// entry ending in `/` covers a directory; everything else in `src/` is the pure core.
-const SHELL: &[&str] = &[
-    "src/runtime/",
-    "src/runtime.rs",
-    "src/cli/",
-    "src/main.rs",
-    // Today's shell, until it moves to src/runtime/: delete this line after the move.
-    "src/sim/runner.rs",
-    "src/link/",
-];
+const SHELL: &[&str] = &["src/runtime/", "src/runtime.rs", "src/cli/", "src/main.rs"];
 
 /// What the pure core must not mention, and why.
 const FORBIDDEN_IN_CORE: &[(&str, &str)] = &[

@@ -10,6 +10,7 @@ pub mod upload_check;
 
 use crate::geo::GeoPoint;
 use crate::mav::statustext::statustext_chunks;
+use crate::mission::feasibility;
 use crate::mission::item::MissionKind;
 use crate::mission::store::MissionStore;
 use crate::params::ParamStore;
@@ -283,6 +284,13 @@ impl World {
     fn commit_mission_change(&mut self, change: MissionChange) -> Result<(), Refusal> {
         match change {
             MissionChange::Replace { kind, items } => {
+                let env = feasibility::Env {
+                    home: self.vehicle.home(),
+                    fence: self.missions.fence(),
+                    limits: feasibility::Limits::from_params(&self.params),
+                };
+                feasibility::check_feasibility(kind, &items, &env)
+                    .map_err(|e| Refusal::from_validation(&e))?;
                 upload_check::check(self.vehicle.home(), &self.missions, kind, &items)?;
                 self.missions.replace(kind, items).map_err(|e| Refusal::from_validation(&e))?;
             }
