@@ -1,15 +1,23 @@
-//! The shipped example missions plan with default parameters.
+//! The shipped example missions plan with default parameters, as the vehicle would fly them.
 
+use hexpilot::geo::LocalFrame;
 use hexpilot::mission_file::MissionFile;
-use hexpilot::planner::{Maneuver, PlannerConfig, plan_items};
+use hexpilot::params::ParamStore;
+use hexpilot::planner::Maneuver;
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::route::home_route;
+use hexpilot::vehicle::script::route_plan::route_plan;
 use std::path::Path;
 
 #[test]
 fn every_example_plans_with_defaults() {
+    let cfg = VehicleConfig::from_params(&ParamStore::from_embedded().expect("params"));
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples");
     for name in ["short_hop.plan", "nfz_detour.plan", "long_loop.plan", "home_square.waypoints"] {
         let m = MissionFile::load(&dir.join(name)).expect(name);
-        let plan = plan_items(&PlannerConfig::default(), &m.home, &m.items, &m.fence)
+        let route =
+            home_route(&cfg, &m.home, &m.items, &m.fence).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (plan, _) = route_plan(&route, &LocalFrame::new(m.home), cfg.planner.vz_mps)
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         eprintln!(
             "{name}: {} points, {:.0} m, {:.0} s, {} expansions",

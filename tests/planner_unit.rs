@@ -3,14 +3,11 @@
 
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::fence::{Fence, Shape, Zone};
-use hexpilot::mission::item::{MissionItem, MissionKind, cmd, frame};
 use hexpilot::planner::config::{Heuristic, PlannerConfig};
 use hexpilot::planner::hex::{Hex, heading_from_deg};
 use hexpilot::planner::internals::{GoalHeuristic, Lattice, Window};
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
-use hexpilot::planner::{
-    Maneuver, PlanError, StartState, VehicleMode, Waypoint, plan_items, plan_mission,
-};
+use hexpilot::planner::{Maneuver, PlanError, StartState, VehicleMode, Waypoint, plan_mission};
 use nalgebra::Vector3;
 use rand::rngs::SmallRng;
 use rand::{Rng, SeedableRng};
@@ -229,53 +226,6 @@ fn waypoint_heading_is_honoured_and_the_plan_ends_at_rest() {
     assert_eq!(last.maneuver, Maneuver::Straight);
     assert_eq!(last.speed_mps, 0.0);
     assert!(plan.points.iter().any(|p| p.speed_mps > 5.0), "it does speed up in between");
-}
-
-fn item(seq: u16, command: u16, p2: f32, n: f64, e: f64, alt: f32) -> MissionItem {
-    let g = frame_l().to_geo(Vector3::new(n, e, 0.0));
-    MissionItem {
-        seq,
-        frame: frame::GLOBAL_RELATIVE_ALT,
-        command,
-        current: seq == 0,
-        autocontinue: true,
-        param1: 0.0,
-        param2: p2,
-        param3: 0.0,
-        param4: f32::NAN,
-        x: (g.lat_deg * 1e7).round() as i32,
-        y: (g.lon_deg * 1e7).round() as i32,
-        z: alt,
-        kind: MissionKind::Mission,
-    }
-}
-
-#[test]
-fn items_change_speed_and_land() {
-    let items = [
-        item(0, cmd::NAV_TAKEOFF, 0.0, 0.0, 0.0, 30.0),
-        item(1, cmd::NAV_WAYPOINT, 0.0, 600.0, 0.0, 45.0),
-        item(2, cmd::DO_CHANGE_SPEED, 5.0, 0.0, 0.0, 0.0),
-        item(3, cmd::NAV_WAYPOINT, 0.0, 600.0, 600.0, 45.0),
-        item(4, cmd::NAV_RETURN_TO_LAUNCH, 0.0, 0.0, 0.0, 0.0),
-    ];
-    let plan =
-        plan_items(&PlannerConfig::default(), &HOME, &items, &Fence::default()).expect("plan");
-    assert_eq!(plan.legs.len(), 3);
-    assert_eq!(plan.legs[1].item_seq, Some(3));
-    let leg1 = plan.points.iter().filter(|p| p.leg == 0).map(|p| p.speed_mps).fold(0.0, f64::max);
-    let leg2 = plan.points.iter().filter(|p| p.leg == 1).map(|p| p.speed_mps).fold(0.0, f64::max);
-    assert!(leg1 > 10.0 && leg2 <= 5.0 + 1e-9, "{leg1} {leg2}");
-    let last = plan.points.last().expect("points");
-    assert_eq!((last.maneuver, last.alt_rel_m), (Maneuver::Land, 0.0));
-    assert!(last.ned_m[0].abs() < 20.0 && last.ned_m[1].abs() < 20.0, "lands at home");
-    assert_eq!(plan.points[1].maneuver, Maneuver::Takeoff);
-    assert!((plan.points[1].t_s - 30.0 / 2.5).abs() < 1e-9);
-    // A low takeoff altitude is raised to the lowest flight level (30 m by default).
-    let mut low = items;
-    low[0].z = 10.0;
-    let plan = plan_items(&PlannerConfig::default(), &HOME, &low, &Fence::default()).expect("plan");
-    assert_eq!(plan.points[1].alt_rel_m, 30.0);
 }
 
 #[test]

@@ -147,12 +147,6 @@ impl FlyRun {
             )),
             None => None,
         };
-        let waypoints_ne = file
-            .items
-            .iter()
-            .filter(|i| i.has_position() && i.x != 0)
-            .map(|i| frame.to_ne_m(i.lat_deg(), i.lon_deg()))
-            .collect();
         Ok(Self {
             frame,
             fence: file.fence.clone(),
@@ -162,7 +156,7 @@ impl FlyRun {
             out: Vec::new(),
             report: Report { mission: args.file.display().to_string(), ..Report::default() },
             track_ne: Vec::new(),
-            waypoints_ne,
+            waypoints_ne: Vec::new(),
         })
     }
 
@@ -182,6 +176,14 @@ impl FlyRun {
                 bail!("mission refused: {}", texts.join("; "));
             }
         }
+        // The drawn waypoints are the ends of the legs the vehicle planned (its interpreter's
+        // reading of the mission), from where it stands.
+        let v = self.world.vehicle();
+        let start = v.pos_ned_m();
+        let ends = v.planned_travels().iter().flat_map(|t| t.ends.iter());
+        self.waypoints_ne = std::iter::once((start.x, start.y))
+            .chain(ends.map(|e| (e.pos_ned_m.x, e.pos_ned_m.y)))
+            .collect();
         Ok(())
     }
 

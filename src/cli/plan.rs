@@ -1,7 +1,8 @@
 //! `hexpilot plan FILE [--params FILE] [--out plan.json] [--svg plan.svg]`: reads the mission
-//! file, plans with the parameters from `lookup`, measures the wall time, writes the outputs
-//! atomically and prints a one-paragraph summary. The planner itself (`hexpilot::planner`)
-//! touches neither files nor the clock.
+//! file, builds the route the vehicle would fly with these parameters (armed on the ground at
+//! home, in Mission: `hexpilot::vehicle::script::route::home_route`, the vehicle's own
+//! interpreter), measures the wall time, writes the route as one plan atomically and prints a
+//! one-paragraph summary. The planner and the route touch neither files nor the clock.
 
 use super::files::{FileJobArgs, params_from};
 use super::json::plan::plan_json;
@@ -9,9 +10,12 @@ use super::svg::plan::plan_svg;
 use anyhow::anyhow;
 use hexpilot::geo::LocalFrame;
 use hexpilot::mission_file::{MissionFile, MissionFileError};
-use hexpilot::planner::config::PlannerConfig;
+use hexpilot::params::ParamStore;
+use hexpilot::planner::Plan;
 use hexpilot::planner::zones::ZoneNe;
-use hexpilot::planner::{Plan, PlanError, plan_items};
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::route::{RouteError, home_route};
+use hexpilot::vehicle::script::route_plan::{NoLegs, route_plan};
 use std::path::Path;
 use thiserror::Error;
 
@@ -21,9 +25,12 @@ pub enum PlanCliError {
     /// The mission file could not be read.
     #[error("{0}")]
     File(#[from] MissionFileError),
-    /// Planning failed.
+    /// Interpreting or planning the mission failed.
     #[error("planning failed: {0}")]
-    Plan(#[from] PlanError),
+    Plan(#[from] RouteError),
+    /// The mission flies no leg.
+    #[error("planning failed: {0}")]
+    NoLegs(#[from] NoLegs),
     /// An output could not be written.
     #[error("cannot write {path}: {source}")]
     Write {
@@ -37,9 +44,8 @@ pub enum PlanCliError {
 /// `hexpilot plan`.
 pub fn plan(args: FileJobArgs) -> anyhow::Result<()> {
     let params = params_from(&args.params)?;
-    let (_, summary) =
-        run_plan(&args.file, &|n| params.get_f64(n), args.out.as_deref(), args.svg.as_deref())
-            .map_err(|e| anyhow!("{}: {e}", args.file.display()))?;
+    let (_, summary) = run_plan(&args.file, &params, args.out.as_deref(), args.svg.as_deref())
+        .map_err(|e| anyhow!("{}: {e}", args.file.display()))?;
     println!("{summary}");
     Ok(())
 }
@@ -49,8 +55,8 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), PlanCliError> {
         .map_err(|source| PlanCliError::Write { path: path.display().to_string(), source })
 }
 
-/// Plans the mission in `input` and writes `out_json` / `out_svg` if given. Returns the plan
-/// and a one-paragraph summary of it for people.
+/// Plans the mission in `input` as the vehicle configured by `params` would fly it and writes
+/// `out_json` / `out_svg` if given. Returns the plan and a one-paragraph summary of it.
 ///
 /// # Errors
 /// [`PlanCliError`] naming the file, the planning failure or the output path.
@@ -60,14 +66,17 @@ fn write(path: &Path, bytes: &[u8]) -> Result<(), PlanCliError> {
 )]
 pub fn run_plan(
     input: &Path,
-    lookup: &dyn Fn(&str) -> Option<f64>,
+    params: &ParamStore,
     out_json: Option<&Path>,
     out_svg: Option<&Path>,
 ) -> Result<(Plan, String), PlanCliError> {
     let mission = MissionFile::load(input)?;
-    let cfg = PlannerConfig::from_lookup(lookup);
+    let vcfg = VehicleConfig::from_params(params);
+    let cfg = &vcfg.planner;
+    let frame = LocalFrame::new(mission.home);
     let t0 = std::time::Instant::now();
-    let plan = plan_items(&cfg, &mission.home, &mission.items, &mission.fence)?;
+    let route = home_route(&vcfg, &mission.home, &mission.items, &mission.fence)?;
+    let (plan, _) = route_plan(&route, &frame, cfg.vz_mps)?;
     let plan_ms = t0.elapsed().as_secs_f64() * 1e3;
     let mut wrote = Vec::new();
     if let Some(p) = out_json {
@@ -77,7 +86,7 @@ pub fn run_plan(
         wrote.push(p.display().to_string());
     }
     if let Some(p) = out_svg {
-        let zones = ZoneNe::from_fence(&mission.fence, &LocalFrame::new(mission.home));
+        let zones = ZoneNe::from_fence(&mission.fence, &frame);
         write(p, plan_svg(&plan, &zones).as_bytes())?;
         wrote.push(p.display().to_string());
     }
@@ -110,12 +119,16 @@ mod tests {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(name)
     }
 
+    fn defaults() -> ParamStore {
+        ParamStore::from_embedded().expect("built-in parameters")
+    }
+
     #[test]
     fn writes_plan_json_with_the_contract_keys_and_an_svg() {
         let dir = tempfile::tempdir().expect("tempdir");
         let (json_path, svg_path) = (dir.path().join("plan.json"), dir.path().join("plan.svg"));
         let (plan, text) =
-            run_plan(&example("nfz_detour.plan"), &|_| None, Some(&json_path), Some(&svg_path))
+            run_plan(&example("nfz_detour.plan"), &defaults(), Some(&json_path), Some(&svg_path))
                 .expect("plans");
         assert!(text.contains("legs") && text.contains("plan.svg"), "{}", text);
         let v: serde_json::Value =
@@ -159,7 +172,8 @@ mod tests {
 
     #[test]
     fn parameters_come_from_the_lookup() {
-        let coarse = |n: &str| (n == "HEX_CELL_M").then_some(40.0);
+        let mut coarse = defaults();
+        coarse.set("HEX_CELL_M", 40.0).expect("in range");
         let (plan, text) =
             run_plan(&example("short_hop.plan"), &coarse, None, None).expect("plans");
         assert_eq!(plan.cell_m, 40.0);
@@ -177,18 +191,18 @@ mod tests {
         v["mission"]["items"][3]["params"][5] = centre[1].clone();
         let bad = dir.path().join("bad.plan");
         std::fs::write(&bad, serde_json::to_string(&v).expect("json")).expect("write");
-        let err = run_plan(&bad, &|_| None, None, None).expect_err("goal in zone");
+        let err = run_plan(&bad, &defaults(), None, None).expect_err("goal in zone");
         assert!(matches!(err, PlanCliError::Plan(_)), "{err}");
         let msg = err.to_string();
         assert!(msg.contains("leg 2") && msg.contains("exclusion circle (fence item"), "{msg}");
         let err =
-            run_plan(&dir.path().join("nope.plan"), &|_| None, None, None).expect_err("missing");
+            run_plan(&dir.path().join("nope.plan"), &defaults(), None, None).expect_err("missing");
         assert!(matches!(err, PlanCliError::File(_)), "{err}");
         let not_a_dir = dir.path().join("file.txt");
         std::fs::write(&not_a_dir, "x").expect("write");
         let out = not_a_dir.join("plan.json");
         let err =
-            run_plan(&example("short_hop.plan"), &|_| None, Some(&out), None).expect_err("dir");
+            run_plan(&example("short_hop.plan"), &defaults(), Some(&out), None).expect_err("dir");
         assert!(matches!(err, PlanCliError::Write { .. }), "{err}");
     }
 }

@@ -1,5 +1,6 @@
-//! `hexpilot smooth FILE [--params FILE] [--out traj.json] [--svg traj.svg]`: plan the mission,
-//! smooth the reference path through the helicopter model and write the outputs.
+//! `hexpilot smooth FILE [--params FILE] [--out traj.json] [--svg traj.svg]`: build the route the
+//! vehicle would fly (the same route `hexpilot plan` shows), smooth its reference path through
+//! the helicopter model and write the outputs.
 //!
 //! This is the one place of smoothing that reads the wall clock (to report `stats.smooth_ms`)
 //! and writes files; the core (`hexpilot::smoothing::smooth`) does neither.
@@ -14,11 +15,11 @@ use hexpilot::geo::LocalFrame;
 use hexpilot::guidance::RefPath;
 use hexpilot::mission_file::MissionFile;
 use hexpilot::planner::zones::ZoneNe;
-use hexpilot::planner::{plan_items, route_from_items};
 use hexpilot::smoothing::{SmoothError, SmoothResult, smooth as smooth_path};
 use hexpilot::vehicle::config::VehicleConfig;
-use hexpilot::vehicle::script::path::{LegEnd, ref_path};
-use nalgebra::Vector3;
+use hexpilot::vehicle::script::path::ref_path;
+use hexpilot::vehicle::script::route::home_route;
+use hexpilot::vehicle::script::route_plan::route_plan;
 use std::path::Path;
 use thiserror::Error;
 
@@ -62,21 +63,10 @@ pub fn smooth(args: FileJobArgs) -> anyhow::Result<()> {
     let cfg = VehicleConfig::from_params(&params);
     let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
     let fail = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", args.file.display());
-    let route = route_from_items(&file.items, &file.home).map_err(|e| fail(&e))?;
-    let plan =
-        plan_items(&cfg.planner, &file.home, &file.items, &file.fence).map_err(|e| fail(&e))?;
-    let ends: Vec<LegEnd> = route
-        .goals
-        .iter()
-        .map(|g| LegEnd {
-            pos_ned_m: Vector3::new(g.north_m, g.east_m, -g.alt_rel_m),
-            acceptance_m: cfg.acceptance_m,
-        })
-        .collect();
-    let first = plan.points.first().ok_or_else(|| fail(&"empty plan"))?;
-    let start = Vector3::new(first.ned_m[0], first.ned_m[1], first.ned_m[2]);
-    let (path, _) = ref_path(&plan, start, &ends).map_err(|e| fail(&e))?;
     let frame = LocalFrame::new(file.home);
+    let route = home_route(&cfg, &file.home, &file.items, &file.fence).map_err(|e| fail(&e))?;
+    let (plan, ends) = route_plan(&route, &frame, cfg.planner.vz_mps).map_err(|e| fail(&e))?;
+    let (path, _) = ref_path(&plan, route.start_ned_m, &ends).map_err(|e| fail(&e))?;
     let zones = zone_outlines(&ZoneNe::from_fence(&file.fence, &frame));
     let job = SmoothJob {
         airframe: &cfg.airframe,

@@ -337,7 +337,7 @@ fn check_mission(items: &[MissionItem], env: &Env<'_>) -> Result<(), Infeasible>
             prev = Some((it.seq, lat, lon));
         }
     }
-    nav::expand(items, 0, env.home.alt_amsl_m).map_err(Infeasible::Expansion)?;
+    nav::steps(items, 0, env.home.alt_amsl_m).map_err(Infeasible::Expansion)?;
     Ok(())
 }
 

@@ -1,13 +1,17 @@
-//! Interprets a stored mission list into the linear sequence of steps the vehicle flies:
-//! positions with their hold time, acceptance radius and yaw; loiters and delays; speed
-//! changes; land and return. DO_JUMP is expanded with its repeat count, so the flight can be
-//! planned whole before takeoff. Camera, gimbal and other DO items become `NoOp` steps that are
-//! reported reached without effect.
+//! The mission interpreter, first stage: a stored mission list → the linear sequence of
+//! navigation steps the vehicle flies: positions with their hold time, acceptance radius and
+//! yaw; loiters and delays; speed changes; land and return. DO_JUMP is unrolled with its repeat
+//! count, so the whole mission can be planned before takeoff. Camera, gimbal and other DO items
+//! become `NoOp` steps that are reported reached without effect.
+//!
+//! [`steps`] is the only reading of mission items into navigation: the vehicle, the upload
+//! feasibility check and `hexpilot plan` / `smooth` / `fly` all go through it, and the second
+//! stage (`vehicle::script::route`) plans the steps into legs.
 
 use super::item::{MissionItem, cmd, frame};
 use thiserror::Error;
 
-/// Most steps one mission may expand to (DO_JUMP loops included).
+/// Most steps one mission may unroll to (DO_JUMP loops included).
 pub const MAX_STEPS: usize = 20_000;
 
 /// A position in the mission: latitude, longitude (degrees) and altitude above home (m).
@@ -94,9 +98,9 @@ pub enum NavError {
         /// Mission length.
         len: usize,
     },
-    /// DO_JUMP repeating forever, or the expansion exceeds [`MAX_STEPS`].
+    /// DO_JUMP repeating forever, or the unrolled mission exceeds [`MAX_STEPS`].
     #[error(
-        "mission item {seq}: DO_JUMP repeats {repeat} times, which expands past {MAX_STEPS} steps; use a finite repeat count"
+        "mission item {seq}: DO_JUMP repeats {repeat} times, which unrolls past {MAX_STEPS} steps; use a finite repeat count"
     )]
     EndlessJump {
         /// The DO_JUMP's seq.
@@ -129,7 +133,7 @@ fn finite(v: f32) -> Option<f64> {
     v.is_finite().then_some(f64::from(v))
 }
 
-/// The action of one item (DO_JUMP is handled by [`expand`]).
+/// The action of one item (DO_JUMP is handled by [`steps`]).
 fn action_of(it: &MissionItem, home_alt_amsl_m: f64) -> Result<NavAction, NavError> {
     let need_point = || {
         point(it, home_alt_amsl_m).ok_or(NavError::NoPosition { seq: it.seq, command: it.command })
@@ -167,11 +171,12 @@ fn action_of(it: &MissionItem, home_alt_amsl_m: f64) -> Result<NavAction, NavErr
     })
 }
 
-/// Expands a mission list into the steps to fly, starting at `start_seq`.
+/// Interprets a mission list into the steps to fly, starting at `start_seq` (altitudes in
+/// global frames are made relative to home with `home_alt_amsl_m`).
 ///
 /// # Errors
 /// A DO_JUMP to nowhere or without end, or a navigation item without a position.
-pub fn expand(
+pub fn steps(
     items: &[MissionItem],
     start_seq: u16,
     home_alt_amsl_m: f64,
@@ -195,7 +200,7 @@ pub fn expand(
     Ok(steps)
 }
 
-/// Where a DO_JUMP sends the expansion next; counts its repeats down.
+/// Where a DO_JUMP sends the interpretation next; counts its repeats down.
 fn jump(
     it: &MissionItem,
     left: &mut Option<u32>,
@@ -244,7 +249,7 @@ mod tests {
     const NAN4: [f32; 4] = [f32::NAN; 4];
 
     #[test]
-    fn mavsdk_style_mission_expands_in_order() {
+    fn mavsdk_style_mission_becomes_steps_in_order() {
         let items = [
             it(0, cmd::NAV_TAKEOFF, NAN4, 58.39, 15.57, 20.0),
             it(1, cmd::DO_CHANGE_SPEED, [1.0, 8.0, -1.0, 0.0], 0.0, 0.0, f32::NAN),
@@ -252,7 +257,7 @@ mod tests {
             it(3, 2000, [0.0, 0.0, 1.0, 0.0], 0.0, 0.0, f32::NAN),
             it(4, cmd::NAV_LAND, NAN4, 58.391, 15.571, 0.0),
         ];
-        let s = expand(&items, 0, 90.0).expect("valid mission");
+        let s = steps(&items, 0, 90.0).expect("valid mission");
         assert_eq!(s.len(), 5);
         assert!(
             matches!(s[0].action, NavAction::Takeoff { alt_rel_m, .. } if (alt_rel_m - 20.0).abs() < 1e-6)
@@ -274,18 +279,17 @@ mod tests {
             it(2, cmd::DO_JUMP, [0.0, 2.0, 0.0, 0.0], 0.0, 0.0, 0.0),
             it(3, cmd::NAV_RETURN_TO_LAUNCH, NAN4, 0.0, 0.0, 0.0),
         ];
-        let seqs: Vec<u16> =
-            expand(&items, 0, 90.0).expect("valid").iter().map(|s| s.seq).collect();
+        let seqs: Vec<u16> = steps(&items, 0, 90.0).expect("valid").iter().map(|s| s.seq).collect();
         assert_eq!(seqs, vec![0, 1, 2, 0, 1, 2, 0, 1, 2, 3]);
         let bad = [it(0, cmd::DO_JUMP, [7.0, 1.0, 0.0, 0.0], 0.0, 0.0, 0.0)];
-        assert!(matches!(expand(&bad, 0, 90.0), Err(NavError::BadJumpTarget { .. })));
+        assert!(matches!(steps(&bad, 0, 90.0), Err(NavError::BadJumpTarget { .. })));
         let forever = [it(0, cmd::DO_JUMP, [0.0, -1.0, 0.0, 0.0], 0.0, 0.0, 0.0)];
-        assert!(matches!(expand(&forever, 0, 90.0), Err(NavError::EndlessJump { .. })));
+        assert!(matches!(steps(&forever, 0, 90.0), Err(NavError::EndlessJump { .. })));
     }
 
     #[test]
     fn a_waypoint_without_position_is_refused() {
         let items = [it(0, cmd::NAV_WAYPOINT, [0.0; 4], 0.0, 0.0, 30.0)];
-        assert_eq!(expand(&items, 0, 90.0), Err(NavError::NoPosition { seq: 0, command: 16 }));
+        assert_eq!(steps(&items, 0, 90.0), Err(NavError::NoPosition { seq: 0, command: 16 }));
     }
 }

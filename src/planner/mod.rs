@@ -2,13 +2,14 @@
 //! the paper's Straight/Turn/Pitch maneuvers and per-node speed intervals (Chrpa & Komenda,
 //! "Smoothed Hex-Grid Trajectory Planning Using Helicopter Dynamics", ICAART 2011).
 //!
-//! Pure: no I/O, no clock. Entry points: [`plan_mission`] (leg by leg from a start state),
-//! [`plan_to`] (one leg, for goto/Return) and [`plan_items`] (mission items as uploaded or read
-//! from a file). The shell of `hexpilot plan` (files, wall clock, JSON and SVG) is the binary's
-//! `cli::plan`. See `docs/planner.md`.
+//! Pure: no I/O, no clock. Entry points: [`plan_mission`] (leg by leg from a start state) and
+//! [`plan_to`] (one leg, for goto/Return). The planner knows waypoints, not mission items:
+//! mission items are interpreted once, by `mission::nav::steps` and the vehicle's route
+//! (`vehicle::script::route`), which calls [`plan_mission`] for every travel; `hexpilot plan`
+//! (the binary's `cli::plan`) shows that same route. See `docs/planner.md`.
 //!
 //! # Public surface
-//! Planning ([`plan_mission`], [`plan_to`], [`plan_items`], [`route_from_items`]), its
+//! Planning ([`plan_mission`], [`plan_to`]), its
 //! configuration ([`config`]), its result ([`plan`]) and error ([`PlanError`]), and the
 //! geometry the rest of the crate draws or checks with: the hex grid ([`hex`]) and the fence
 //! zones in local metres ([`zones`]).
@@ -17,7 +18,7 @@
 //! `mission` → `legs` (one search per leg on a built `lattice`) → `search` (A*: `state` ids,
 //! `query`, `expand`, `nodes`, `queue`, `heuristic`, and `chain` for Algorithm 2) → `assemble`
 //! (maneuver chain, speed profile, time stamps); `moves` (macro moves, costs, limits) and
-//! `speed` (intervals, Algorithms 1 and 2) underneath. `route` turns mission items into goals.
+//! `speed` (intervals, Algorithms 1 and 2) underneath.
 //! The property tests and `benches/planner.rs` reach the search through [`internals`], which is
 //! hidden from the docs and not part of the API.
 
@@ -30,7 +31,6 @@ mod legs;
 pub mod mission;
 mod moves;
 pub mod plan;
-mod route;
 mod search;
 mod speed;
 mod waypoint;
@@ -40,7 +40,6 @@ pub use config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
 pub use error::PlanError;
 pub use mission::{StartState, Waypoint, plan_mission, plan_to};
 pub use plan::{LegInfo, Maneuver, Plan, PlanPoint};
-pub use route::{Route, plan_items, route_from_items};
 pub use speed::Dynamics;
 
 /// Not an API: the search internals that `tests/planner_props.rs`, `tests/planner_unit.rs` and

@@ -3,11 +3,12 @@
 //! starts); Hold hovers; Return climbs to RTL_RETURN_ALT, flies home around the fence, lands
 //! and disarms; Land lands in place and disarms on touchdown.
 
-use super::script::builder::{BuildContext, Builder, mission_script};
+use super::script::builder::{compile, mission_script};
 use super::script::ops::{Op, OpEvent};
+use super::script::route::{BuildContext, RouteBuilder, Travel};
 use super::{FlightMode, MissionState, Severity, Vehicle, VehicleEvent};
 use crate::mission::item::MissionKind;
-use crate::mission::nav::expand;
+use crate::mission::nav::steps;
 use crate::mission::store::MissionStore;
 use crate::time::SimTime;
 use nalgebra::Vector3;
@@ -19,6 +20,17 @@ impl Vehicle {
 
     fn cruise_mps(&self) -> f64 {
         self.speed_override_mps.unwrap_or(self.cfg.cruise_mps)
+    }
+
+    fn route_builder<'a>(&'a self, missions: &'a MissionStore) -> RouteBuilder<'a> {
+        RouteBuilder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps())
+    }
+
+    /// The travels (planner inputs and outputs) of the script being flown, in flight order,
+    /// including those already flown; empty when no script runs. Read-only, for tools and tests
+    /// that compare what the vehicle flies with what `hexpilot plan` shows.
+    pub fn planned_travels(&self) -> &[Travel] {
+        self.script.planned()
     }
 
     /// Plans and starts the stored mission from its current item.
@@ -41,7 +53,7 @@ impl Vehicle {
             from = 0;
         }
         let home_alt_m = self.home().alt_amsl_m;
-        let steps = expand(items, from, home_alt_m).map_err(|e| e.to_string())?;
+        let steps = steps(items, from, home_alt_m).map_err(|e| e.to_string())?;
         let ops = mission_script(
             self.build_ctx(missions),
             &steps,
@@ -62,9 +74,10 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) {
-        let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
+        let mut b = self.route_builder(missions);
         b.climb_to(alt_rel_m, None);
-        let ops = b.finish().unwrap_or_default();
+        // A climb plans no leg: neither building nor compiling it can fail.
+        let ops = b.finish().map_err(|e| e.to_string()).and_then(compile).unwrap_or_default();
         self.run_script(ops, now, events);
     }
 
@@ -78,9 +91,9 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
-        b.return_home(None)?;
-        let ops = b.finish()?;
+        let mut b = self.route_builder(missions);
+        b.return_home(None).map_err(|e| e.to_string())?;
+        let ops = compile(b.finish().map_err(|e| e.to_string())?)?;
         self.run_script(ops, now, events);
         Ok(())
     }
@@ -106,9 +119,9 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
+        let mut b = self.route_builder(missions);
         b.goal(target_ned_m, self.cfg.acceptance_m, None, None);
-        let ops = b.finish()?;
+        let ops = compile(b.finish().map_err(|e| e.to_string())?)?;
         self.run_script(ops, now, events);
         Ok(())
     }

@@ -3,6 +3,7 @@
 //! knows the guidance directive it flies and when it is done; ops tied to a mission item report
 //! it current when they start and reached when they finish.
 
+use super::route::Travel;
 use crate::guidance::{Directive, RefPath};
 use crate::time::SimTime;
 use crate::vehicle::helicopter::Helicopter;
@@ -30,6 +31,8 @@ pub enum Op {
         path: RefPath,
         /// Items reached when the point is passed, in path order.
         marks: Vec<(usize, u16)>,
+        /// The travel the path was made from (the planner's input and output).
+        travel: Box<Travel>,
     },
     /// Hover at a point for a while.
     Wait {
@@ -84,12 +87,26 @@ pub struct Script {
     marks_done: usize,
     /// Heading when the current op started (held by Wait), rad.
     yaw_at_start_rad: f64,
+    /// Every travel of the script as built, in order (kept while ops are flown and dropped).
+    planned: Vec<Travel>,
 }
 
 impl Script {
     /// A script of `ops`.
     pub fn new(ops: Vec<Op>) -> Self {
-        Self { ops: ops.into(), started: None, marks_done: 0, yaw_at_start_rad: 0.0 }
+        let planned = ops
+            .iter()
+            .filter_map(|o| match o {
+                Op::Follow { travel, .. } => Some(travel.as_ref().clone()),
+                _ => None,
+            })
+            .collect();
+        Self { ops: ops.into(), started: None, marks_done: 0, yaw_at_start_rad: 0.0, planned }
+    }
+
+    /// The travels the script was built with, in flight order, flown or not.
+    pub fn planned(&self) -> &[Travel] {
+        &self.planned
     }
 
     /// Whether nothing is left to do.
