@@ -73,7 +73,7 @@ impl Merge<'_> {
 
     /// A point at `pos_ned_m` (no speed, the current time) shaped like `like`.
     fn vertical(&self, like: &PlanPoint, pos_ned_m: Vector3<f64>, maneuver: Maneuver) -> PlanPoint {
-        let alt = -pos_ned_m.z;
+        let alt = 0.0 - pos_ned_m.z; // +0.0 on the ground, not -0.0
         PlanPoint {
             ned_m: [pos_ned_m.x, pos_ned_m.y, pos_ned_m.z],
             geo: self.frame.to_geo(pos_ned_m),
