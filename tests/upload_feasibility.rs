@@ -159,7 +159,7 @@ fn do_jump_to_itself_and_negative_repeats_are_refused() {
     // A loop that expands past the step limit is refused now, not at arm.
     m[2].param2 = 1e9;
     let e = refused(&m, 2, Field::Param2);
-    assert!(matches!(e, Infeasible::Expansion(NavError::EndlessJump { .. })), "{e}");
+    assert!(matches!(e, Infeasible::Steps(NavError::EndlessJump { .. })), "{e}");
 }
 
 #[test]

@@ -193,10 +193,10 @@ pub enum Infeasible {
         /// The param1 value, s.
         seconds: f32,
     },
-    /// The mission cannot be expanded into steps (a jump loop too long, an item without a
+    /// The mission cannot be interpreted as navigation steps (a jump loop too long, an item without a
     /// position).
     #[error("{0}")]
-    Expansion(NavError),
+    Steps(NavError),
     /// A fence polygon with fewer than 3 distinct vertices or (almost) no area.
     #[error(
         "fence item {seq}: polygon has {distinct} distinct vertices and {area_m2:.1} m2 area; send at least 3 distinct vertices enclosing an area"
@@ -248,7 +248,7 @@ impl Infeasible {
             | Infeasible::HomeInExclusion { .. } => Field::X,
             Infeasible::JumpToItself { .. } | Infeasible::HoldTime { .. } => Field::Param1,
             Infeasible::JumpRepeat { .. } | Infeasible::Speed { .. } => Field::Param2,
-            Infeasible::Expansion(e) => match e {
+            Infeasible::Steps(e) => match e {
                 NavError::BadJumpTarget { .. } => Field::Param1,
                 NavError::EndlessJump { .. } => Field::Param2,
                 NavError::NoPosition { .. } => Field::X,
@@ -285,7 +285,7 @@ impl Infeasible {
             Infeasible::HoldTime { seq, seconds, .. } => {
                 format!("Item {seq}: time {seconds} s not 0..{MAX_HOLD_S}")
             }
-            Infeasible::Expansion(e) => e.to_string(),
+            Infeasible::Steps(e) => e.to_string(),
             Infeasible::DegeneratePolygon { seq, .. } => {
                 format!("Fence item {seq}: polygon degenerate")
             }
@@ -337,7 +337,7 @@ fn check_mission(items: &[MissionItem], env: &Env<'_>) -> Result<(), Infeasible>
             prev = Some((it.seq, lat, lon));
         }
     }
-    nav::steps(items, 0, env.home.alt_amsl_m).map_err(Infeasible::Expansion)?;
+    nav::steps(items, 0, env.home.alt_amsl_m).map_err(Infeasible::Steps)?;
     Ok(())
 }
 
