@@ -73,6 +73,42 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> io::Result<()> {
     save(path, bytes).map_err(|e| e.source)
 }
 
+/// [`save`] for secrets (the signing key): the temporary file is created with mode 0600
+/// before any byte is written, so the contents are never readable by others, and the rename
+/// keeps that mode.
+///
+/// # Errors
+/// [`SaveError`] naming the path, the step and the OS error; `path` is untouched then.
+pub fn save_private(path: &Path, bytes: &[u8]) -> Result<(), SaveError> {
+    let err =
+        |step: &'static str| move |source| SaveError { path: path.to_path_buf(), step, source };
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    fs::create_dir_all(dir).map_err(err("creating the directory"))?;
+    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+    let tmp = dir.join(format!(".{file_name}{TMP_MARK}{}", std::process::id()));
+    let _ = fs::remove_file(&tmp); // a stale one may have another mode
+    let mut opts = OpenOptions::new();
+    opts.write(true).create_new(true);
+    #[cfg(unix)]
+    std::os::unix::fs::OpenOptionsExt::mode(&mut opts, 0o600);
+    let written = opts.open(&tmp).and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
+    if let Err(e) = written {
+        let _ = fs::remove_file(&tmp);
+        return Err(err("writing a temporary file")(e));
+    }
+    if let Err(e) = fs::rename(&tmp, path) {
+        let _ = fs::remove_file(&tmp);
+        return Err(err("renaming the temporary file over it")(e));
+    }
+    if let Ok(d) = File::open(dir) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
 /// What marks a temporary file: `.<name>.tmp.<pid>`.
 const TMP_MARK: &str = ".tmp.";
 
@@ -127,6 +163,20 @@ mod tests {
             .map(|e| e.expect("entry").file_name())
             .collect();
         assert_eq!(names.len(), 1, "{names:?}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn private_files_are_0600_and_replaced_atomically() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().expect("tempdir");
+        let p = dir.path().join("secret.key");
+        fs::write(&p, b"old").expect("seed");
+        fs::set_permissions(&p, fs::Permissions::from_mode(0o644)).expect("chmod");
+        save_private(&p, b"new").expect("save");
+        assert_eq!(fs::read(&p).expect("read"), b"new");
+        let mode = fs::metadata(&p).expect("meta").permissions().mode() & 0o777;
+        assert_eq!(mode, 0o600);
     }
 
     #[test]

@@ -5,6 +5,7 @@ pub mod fly;
 pub mod json;
 pub mod plan;
 pub mod run;
+pub mod signing;
 pub mod smooth;
 pub mod svg;
 #[cfg(test)]

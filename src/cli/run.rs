@@ -54,6 +54,15 @@ pub struct RunArgs {
     /// Record every MAVLink packet in and out to this .tlog file.
     #[arg(long, value_name = "FILE")]
     pub tlog: Option<PathBuf>,
+    /// MAVLink 2 signing key file (mode 0600): one line, 64 hex characters or a passphrase
+    /// (hashed with SHA-256, as MAVProxy and QGroundControl do). Stored in the state dir;
+    /// replaces a stored key. Without it the stored key (if any) is used.
+    #[arg(long, value_name = "FILE")]
+    pub signing_key: Option<PathBuf>,
+    /// A link that accepts unsigned frames while MAV_SIGN_CFG is 1 (repeatable), e.g.
+    /// `--unsigned-link api` for MAVSDK, which cannot sign.
+    #[arg(long, value_name = "LINK")]
+    pub unsigned_link: Vec<super::signing::LinkName>,
 }
 
 /// Parses `LAT,LON,ALT_AMSL`.
@@ -140,13 +149,17 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
     let state_dir = args.state_dir.clone().unwrap_or_else(|| PathBuf::from(format!("state/{n}")));
     let params = load_params(&args.params, &state_dir)?;
+    let signing =
+        super::signing::setup(args.signing_key.as_deref(), &args.unsigned_link, &state_dir)?;
+    let signing_on = signing.key.is_some();
     let world = World::new(WorldConfig {
         own,
         home,
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
         params,
         missions: load_missions(&state_dir),
-    });
+    })
+    .with_signing(signing);
     let tlog = match &args.tlog {
         Some(p) => {
             let f = std::fs::File::create(p)
@@ -161,6 +174,13 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         args.gcs_remote,
         args.speedup
     );
+    if signing_on {
+        let cfg = world.params().get_i32("MAV_SIGN_CFG").unwrap_or(1);
+        tracing::info!(
+            "MAVLink 2 signing on: MAV_SIGN_CFG {cfg}, unsigned links {:?}",
+            args.unsigned_link
+        );
+    }
     let runner =
         Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog)
             .with_state_dir(state_dir);

@@ -109,6 +109,11 @@ impl RawFrame {
     pub fn message_id(&self) -> u32 {
         self.raw.message_id()
     }
+
+    /// The sender's system id as the header claims it (before any check).
+    pub fn system_id(&self) -> u32 {
+        self.raw.system_id()
+    }
 }
 
 /// The CRC-valid frames of one datagram, in order. Call [`Frames::finish`] after the loop to

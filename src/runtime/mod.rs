@@ -4,5 +4,6 @@
 //! (with `cli` and `main.rs`).
 pub mod clock;
 pub mod runner;
+pub mod signing_store;
 pub mod tlog;
 pub mod udp;

@@ -3,12 +3,14 @@
 //! what the world returns. Between deadlines it sleeps (no busy loop).
 
 use super::clock::Pacing;
+use super::signing_store::{self, DropLog, StateSaver};
 use super::tlog::TlogWriter;
 use super::udp::UdpLink;
-use crate::protocol::codec::{DecodeStats, Decoded, Encoder, decode_datagram};
+use crate::protocol::codec::{DecodeStats, Encoder, Frames};
 use crate::time::{SimDuration, SimTime};
 use crate::world::World;
 use crate::world::outbound::{Dest, LinkId, Outbound, Payload};
+use crate::world::signing::FrameOutcome;
 use std::fs::File;
 use std::future::Future;
 use std::io::BufWriter;
@@ -20,6 +22,8 @@ use tokio::time::Instant;
 
 /// Largest datagram read.
 const MAX_DATAGRAM: usize = 2048;
+/// MAVLink id of SETUP_SIGNING, never written to the tlog.
+const MSG_SETUP_SIGNING: u32 = 256;
 /// Longest the loop sleeps without checking the world, wall time.
 const MAX_SLEEP: Duration = Duration::from_millis(50);
 /// Shortest gap between two wakeups, wall time: streams due within it go out together, at
@@ -51,6 +55,8 @@ pub struct Runner {
     tlog: Option<TlogWriter<BufWriter<File>>>,
     stats: DecodeStats,
     state_dir: Option<PathBuf>,
+    signing_saver: Option<StateSaver>,
+    drop_log: DropLog,
 }
 
 impl Runner {
@@ -70,11 +76,14 @@ impl Runner {
             tlog,
             stats: DecodeStats::default(),
             state_dir: None,
+            signing_saver: None,
+            drop_log: DropLog::default(),
         }
     }
 
     /// Persist changed parameters and missions in `dir`.
     pub fn with_state_dir(mut self, dir: PathBuf) -> Self {
+        self.signing_saver = Some(StateSaver::new(dir.clone()));
         self.state_dir = Some(dir);
         self
     }
@@ -82,6 +91,11 @@ impl Runner {
     fn persist(&mut self) {
         let dirty = self.world.take_dirty();
         let Some(dir) = self.state_dir.as_deref() else { return };
+        if let Some(change) = self.world.take_key_change()
+            && let Err(e) = signing_store::save_key(dir, &change)
+        {
+            tracing::error!("{e}; the signing key change lives until restart");
+        }
         if dirty.params
             && let Err(e) = self.world.params().save_overrides(dir)
         {
@@ -113,6 +127,7 @@ impl Runner {
         loop {
             let now = self.sim_now(start);
             self.world.advance(now, &mut out);
+            self.save_signing(false);
             self.flush(&mut out).await;
             let wake = self.next_wake(start, now);
             tokio::select! {
@@ -127,6 +142,9 @@ impl Runner {
                 () = &mut shutdown => break,
             }
         }
+        self.save_signing(true);
+        let c = self.world.signing().counts();
+        tracing::info!(?c, "signing gate");
         if let Some(t) = self.tlog.as_mut()
             && let Err(e) = t.flush()
         {
@@ -146,21 +164,39 @@ impl Runner {
         wall.clamp(earliest, Instant::now() + MAX_SLEEP)
     }
 
+    fn save_signing(&mut self, force: bool) {
+        if let Some(saver) = self.signing_saver.as_mut() {
+            saver.save(self.world.signing_snapshot(), force);
+        }
+    }
+
+    /// Splits the datagram into frames; each goes through the world's signing gate before any
+    /// service sees it. The tlog records every frame except SETUP_SIGNING (it holds the key).
     fn on_datagram(&mut self, d: Received, now: SimTime, out: &mut Vec<Outbound>) {
-        if let Some(t) = self.tlog.as_mut()
-            && let Err(e) = t.record(now.as_micros(), &d.bytes)
-        {
-            tracing::warn!("tlog write failed: {e}");
-        }
-        for decoded in decode_datagram(&d.bytes, &mut self.stats) {
-            let from = match &decoded {
-                Decoded::Message { from, .. } | Decoded::UnknownCommand { from, .. } => *from,
-            };
-            if let Some(link) = self.links.get_mut(usize::from(d.link)) {
-                link.heard(d.addr, from);
+        let wall = signing_store::wall_timestamp();
+        let mut frames = Frames::new(&d.bytes);
+        for frame in frames.by_ref() {
+            if frame.message_id() != MSG_SETUP_SIGNING
+                && let Some(t) = self.tlog.as_mut()
+                && let Err(e) = t.record(now.as_micros(), frame.bytes())
+            {
+                tracing::warn!("tlog write failed: {e}");
             }
-            self.world.handle(LinkId(d.link), decoded, now, out);
+            let link = LinkId(d.link);
+            match self.world.receive_frame(link, &frame, wall, now, &mut self.stats, out) {
+                FrameOutcome::Handled { from, .. } => {
+                    if let Some(l) = self.links.get_mut(usize::from(d.link)) {
+                        l.heard(d.addr, from);
+                    }
+                }
+                FrameOutcome::Dropped(cause) => {
+                    let name = self.links.get(usize::from(d.link)).map_or("?", |l| l.name);
+                    self.drop_log.note(name, d.addr, cause);
+                }
+                FrameOutcome::Unparsable => {}
+            }
         }
+        frames.finish(&mut self.stats);
         tracing::debug!(stats = ?self.stats, "datagram from {}", d.addr);
     }
 
@@ -182,10 +218,11 @@ impl Runner {
         let (Some(enc), Some(l)) = (self.encoders.get_mut(link), self.links.get_mut(link)) else {
             return;
         };
+        let sign = self.world.sign_with(LinkId(link as u8), signing_store::wall_timestamp());
         let frame = match payload {
-            Payload::Msg(m) => enc.encode(m),
+            Payload::Msg(m) => enc.encode_signed(m, sign),
             Payload::RawCommandAck { command, result, to } => {
-                enc.encode_command_ack(*command, *result, *to)
+                enc.encode_command_ack_signed(*command, *result, *to, sign)
             }
         };
         if let Some(t) = self.tlog.as_mut()

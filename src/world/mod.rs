@@ -6,6 +6,7 @@
 
 pub mod commands;
 pub mod outbound;
+pub mod signing;
 pub mod upload_check;
 
 use crate::geo::GeoPoint;
@@ -70,6 +71,8 @@ pub struct World {
     mission_link: LinkId,
     /// The id of the last chunked STATUSTEXT.
     statustext_id: u16,
+    /// MAVLink 2 signing: the receive gate, SETUP_SIGNING, outgoing signatures.
+    signing: signing::Signing,
 }
 
 impl World {
@@ -89,6 +92,7 @@ impl World {
             missions: cfg.missions,
             mission_link: LinkId(0),
             statustext_id: 0,
+            signing: signing::Signing::default(),
         }
     }
 
