@@ -165,8 +165,10 @@ impl Runner {
     }
 
     fn save_signing(&mut self, force: bool) {
-        if let Some(saver) = self.signing_saver.as_mut() {
-            saver.save(self.world.signing_snapshot(), force);
+        if let Some(saver) = self.signing_saver.as_mut()
+            && saver.due(force)
+        {
+            saver.save(self.world.signing_snapshot());
         }
     }
 

@@ -138,17 +138,17 @@ impl StateSaver {
         Self { dir, last: None, last_at: None }
     }
 
-    /// Saves `snap` if it differs from the last one saved and `force` is set or
-    /// [`SAVE_EVERY`] has passed.
-    pub fn save(&mut self, snap: SigningSnapshot, force: bool) {
+    /// Whether a save is due: `force` (exit) or [`SAVE_EVERY`] passed since the last attempt.
+    pub fn due(&self, force: bool) -> bool {
+        force || self.last_at.is_none_or(|t| t.elapsed() >= SAVE_EVERY)
+    }
+
+    /// Saves `snap` if it differs from the last one saved (call when [`StateSaver::due`]).
+    pub fn save(&mut self, snap: SigningSnapshot) {
+        self.last_at = Some(Instant::now());
         if self.last.as_ref() == Some(&snap) {
             return;
         }
-        let due = self.last_at.is_none_or(|t| t.elapsed() >= SAVE_EVERY);
-        if !(force || due) {
-            return;
-        }
-        self.last_at = Some(Instant::now());
         match persist::save(&self.dir.join(STATE_FILE), format_state(&snap).as_bytes()) {
             Ok(()) => self.last = Some(snap),
             Err(e) => tracing::error!("{e}"),
