@@ -12,6 +12,7 @@ use hexpilot::runtime::runner::Runner;
 use hexpilot::runtime::tlog::TlogWriter;
 use hexpilot::runtime::udp::UdpLink;
 use hexpilot::telemetry::scheduler::LinkProfile;
+use hexpilot::world::sink::DirSink;
 use hexpilot::world::{World, WorldConfig};
 use std::io::BufWriter;
 use std::net::{IpAddr, SocketAddr};
@@ -139,6 +140,10 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let api = bind_link("API", api_bind, api_remote, "--instance (or --bind)").await?;
     let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
     let state_dir = args.state_dir.clone().unwrap_or_else(|| PathBuf::from(format!("state/{n}")));
+    match hexpilot::persist::clean_stale_temp_files(&state_dir) {
+        Ok(removed) => removed.iter().for_each(|p| tracing::info!("removed stale {}", p.display())),
+        Err(e) => tracing::warn!("cleaning {} failed: {e}", state_dir.display()),
+    }
     let params = load_params(&args.params, &state_dir)?;
     let world = World::new(WorldConfig {
         own,
@@ -146,7 +151,8 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         links: vec![LinkProfile::Normal, LinkProfile::Onboard],
         params,
         missions: load_missions(&state_dir),
-    });
+    })
+    .with_sink(Box::new(DirSink::new(state_dir)));
     let tlog = match &args.tlog {
         Some(p) => {
             let f = std::fs::File::create(p)
@@ -162,8 +168,7 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         args.speedup
     );
     let runner =
-        Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog)
-            .with_state_dir(state_dir);
+        Runner::new(world, vec![gcs, api], Pacing::RealTime { speedup: args.speedup }, tlog);
     let stats = runner.run(shutdown).await;
     tracing::info!(?stats, "hexpilot stopped");
     Ok(())

@@ -5,6 +5,11 @@
 //! validates the entries (names ≤ 16 characters, upper-case PX4 style and unique across all
 //! groups, finite `min ≤ default ≤ max`, integral INT32 values inside the i32 range) and returns
 //! them sorted by name, which is the stable `param_index` order.
+//!
+//! When a set value takes effect ([`Apply`]) is optional per entry: `reboot_required = true`
+//! (PX4's field: only after a restart), `apply = "disarmed"` (at once while disarmed on the
+//! ground, else at the next disarm on the ground) or `apply = "never"` (accepted and stored for
+//! ground stations, not used by the simulation). Without either it applies at once.
 
 use serde::Deserialize;
 
@@ -55,6 +60,33 @@ impl std::fmt::Display for ParamType {
     }
 }
 
+/// When a new value takes effect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Apply {
+    /// At once (a plan or upload uses it from the next one on).
+    #[default]
+    Now,
+    /// At once while disarmed on the ground; set in flight, at the next disarm on the ground
+    /// (physics and airframe: the helicopter is rebuilt with it).
+    Disarmed,
+    /// Only after a restart (PX4's `reboot_required`).
+    Restart,
+    /// Never: stored and served for ground stations, not used by the simulation.
+    Never,
+}
+
+impl Apply {
+    /// The phrase `docs/params.md` and STATUSTEXT use.
+    pub fn phrase(self) -> &'static str {
+        match self {
+            Apply::Now => "at once",
+            Apply::Disarmed => "when disarmed on the ground",
+            Apply::Restart => "after restart",
+            Apply::Never => "not simulated",
+        }
+    }
+}
+
 /// One parameter's metadata. Values are f64 here; INT32 values are integral.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParamMeta {
@@ -74,6 +106,8 @@ pub struct ParamMeta {
     pub unit: String,
     /// One-line description for people.
     pub description: String,
+    /// When a set value takes effect.
+    pub apply: Apply,
 }
 
 /// A metadata file that does not parse or validate. Fix the TOML file it names.
@@ -117,6 +151,28 @@ struct RawEntry {
     max: f64,
     unit: String,
     description: String,
+    #[serde(default)]
+    reboot_required: bool,
+    #[serde(default)]
+    apply: Option<String>,
+}
+
+fn apply_of(group: &str, raw: &RawEntry) -> Result<Apply, MetaError> {
+    let bad = |problem: String| MetaError::Invalid {
+        group: group.to_string(),
+        name: raw.name.clone(),
+        problem,
+    };
+    match (raw.reboot_required, raw.apply.as_deref()) {
+        (true, None | Some("now")) => Ok(Apply::Restart),
+        (true, Some(a)) => Err(bad(format!("reboot_required = true and apply = {a:?}; keep one"))),
+        (false, None | Some("now")) => Ok(Apply::Now),
+        (false, Some("disarmed")) => Ok(Apply::Disarmed),
+        (false, Some("never")) => Ok(Apply::Never),
+        (false, Some(a)) => {
+            Err(bad(format!("apply = {a:?}; use \"now\", \"disarmed\" or \"never\"")))
+        }
+    }
 }
 
 /// Parses and validates every `(group, toml_text)` pair; returns all parameters sorted by name.
@@ -131,7 +187,9 @@ pub fn parse_groups(groups: &[(&str, &str)]) -> Result<Vec<ParamMeta>, MetaError
             message: e.message().to_string() + &span_hint(text, e.span()),
         })?;
         for raw in file.param {
+            let apply = apply_of(group, &raw)?;
             let meta = ParamMeta {
+                apply,
                 name: raw.name,
                 group: (*group).to_string(),
                 ty: raw.ty,
@@ -231,6 +289,22 @@ description = "An integer."
     fn duplicates_across_groups_are_refused() {
         let err = parse_groups(&[("g", ONE), ("h", ONE)]).expect_err("duplicate");
         assert!(err.to_string().contains("already declared in params/g.toml"), "{err}");
+    }
+
+    #[test]
+    fn apply_flags_parse_and_conflicts_are_refused() {
+        let text = ONE.replace("unit = \"\"", "unit = \"\"\nreboot_required = true");
+        let metas = parse_groups(&[("g", &text)]).expect("valid");
+        assert_eq!(metas[0].apply, Apply::Restart);
+        assert_eq!(parse_groups(&[("g", ONE)]).expect("valid")[0].apply, Apply::Now);
+        let text = ONE.replace("unit = \"\"", "unit = \"\"\napply = \"disarmed\"");
+        assert_eq!(parse_groups(&[("g", &text)]).expect("valid")[0].apply, Apply::Disarmed);
+        let text = ONE.replace("unit = \"\"", "unit = \"\"\napply = \"later\"");
+        let err = parse_groups(&[("g", &text)]).expect_err("unknown apply");
+        assert!(err.to_string().contains("apply = \"later\""), "{err}");
+        let text =
+            ONE.replace("unit = \"\"", "unit = \"\"\napply = \"never\"\nreboot_required = true");
+        assert!(parse_groups(&[("g", &text)]).is_err());
     }
 
     #[test]

@@ -17,7 +17,7 @@ mod render;
 mod store;
 
 pub use file::{ParamFileError, ParamLoadError, render_params_file};
-pub use meta::{MAX_NAME_LEN, MetaError, ParamMeta, ParamType, parse_groups};
+pub use meta::{Apply, MAX_NAME_LEN, MetaError, ParamMeta, ParamType, parse_groups};
 pub use overrides::{OVERRIDES_FILE, overrides_path};
 pub use render::{BLESS_COMMAND, format_number};
 pub use store::{ParamError, ParamStore, ParamValue, check, default_value};

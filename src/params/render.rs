@@ -68,21 +68,33 @@ pub fn render_markdown(metas: &[ParamMeta]) -> String {
          run time persist in `<state-dir>/params.params`; a bad row there (for example after a \
          parameter was renamed) is logged and skipped.\n",
     );
+    out.push_str(
+        "\nWhen a set value takes effect (column Applies): **at once** (the PARAM_VALUE echo \
+         means it is in use and stored; planner and upload limits apply from the next plan or \
+         upload), **when disarmed on the ground** (airframe, physics and controller settings: \
+         applied at once while disarmed on the ground, the helicopter being rebuilt with them; \
+         set in flight, they are stored and apply at the next disarm on the ground, and the \
+         answer adds a STATUSTEXT saying so), **after restart** (PX4's `reboot_required`: \
+         stored, used from the next start; the answer adds a STATUSTEXT saying so) or **not \
+         simulated** (stored and served for ground stations; the answer adds a STATUSTEXT \
+         saying it has no effect).\n",
+    );
     for (group, params) in groups {
         out.push_str(&format!("\n## {group} (`params/{group}.toml`)\n\n"));
-        out.push_str("| Name | Type | Default | Min | Max | Unit | Description |\n");
-        out.push_str("|---|---|---|---|---|---|---|\n");
+        out.push_str("| Name | Type | Default | Min | Max | Unit | Applies | Description |\n");
+        out.push_str("|---|---|---|---|---|---|---|---|\n");
         let mut params = params;
         params.sort_by(|a, b| a.name.cmp(&b.name));
         for m in params {
             out.push_str(&format!(
-                "| `{}` | {} | {} | {} | {} | {} | {} |\n",
+                "| `{}` | {} | {} | {} | {} | {} | {} | {} |\n",
                 m.name,
                 m.ty,
                 format_number(m.ty, m.default),
                 format_number(m.ty, m.min),
                 format_number(m.ty, m.max),
                 cell(&m.unit),
+                m.apply.phrase(),
                 cell(&m.description),
             ));
         }

@@ -178,6 +178,12 @@ impl MissionService {
         MissionService { own, max_items, transfer: Transfer::Idle, completed: None }
     }
 
+    /// Changes the item limit (MIS_ITEMS_MAX set at run time); the next MISSION_COUNT is
+    /// checked against it, a transfer in progress keeps the count it was started with.
+    pub fn set_max_items(&mut self, max_items: u16) {
+        self.max_items = max_items;
+    }
+
     /// Whether a mission message addressed to (`ts`, `tc`) is for this vehicle: the system
     /// must be ours, the component ours, 0 or MAV_COMP_ID_MISSIONPLANNER (PX4's rule).
     pub fn is_for_us(&self, ts: u8, tc: u8) -> bool {

@@ -294,6 +294,26 @@ fn set(
     }
 }
 
+/// The answer to a PARAM_SET whose new value could not be stored (the owner has put the old
+/// value back into `store`): PARAM_ERROR PERMISSION_DENIED (MAVLink has no "write failed"
+/// code), the echo of the unchanged value and one STATUSTEXT with `why` (the path and the OS
+/// error). Replaces the service's answer for that set.
+pub fn store_failed(from: MavId, name: &str, why: &str, store: &ParamStore) -> ParamOutput {
+    let mut out = ParamOutput::default();
+    let index = store.index_of(name);
+    let index_field = index.and_then(|i| i16::try_from(i).ok()).unwrap_or(-1);
+    let code = MavParamError::MAV_PARAM_ERROR_PERMISSION_DENIED;
+    out.replies.push((from, param_error(from, name, index_field, code)));
+    if let Some(m) = index.and_then(|i| value_at(store, i)) {
+        out.replies.push((from, m));
+    }
+    out.notices.push(Notice {
+        severity: MavSeverity::MAV_SEVERITY_ERROR,
+        text: format!("Param {name} not stored, unchanged: {why}"),
+    });
+    out
+}
+
 /// PARAM_ERROR, the echo of the unchanged value, and one STATUSTEXT for a refused set.
 fn refuse(from: MavId, index: usize, err: &ParamError, store: &ParamStore, out: &mut ParamOutput) {
     tracing::debug!("PARAM_SET from {from:?} refused: {err}");

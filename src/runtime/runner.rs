@@ -13,7 +13,6 @@ use std::fs::File;
 use std::future::Future;
 use std::io::BufWriter;
 use std::net::SocketAddr;
-use std::path::PathBuf;
 use std::time::Duration;
 use tokio::sync::mpsc;
 use tokio::time::Instant;
@@ -50,7 +49,6 @@ pub struct Runner {
     pacing: Pacing,
     tlog: Option<TlogWriter<BufWriter<File>>>,
     stats: DecodeStats,
-    state_dir: Option<PathBuf>,
 }
 
 impl Runner {
@@ -62,42 +60,7 @@ impl Runner {
         tlog: Option<TlogWriter<BufWriter<File>>>,
     ) -> Self {
         let encoders = links.iter().map(|_| Encoder::new(world.own())).collect();
-        Self {
-            world,
-            links,
-            encoders,
-            pacing,
-            tlog,
-            stats: DecodeStats::default(),
-            state_dir: None,
-        }
-    }
-
-    /// Persist changed parameters and missions in `dir`.
-    pub fn with_state_dir(mut self, dir: PathBuf) -> Self {
-        self.state_dir = Some(dir);
-        self
-    }
-
-    fn persist(&mut self) {
-        let dirty = self.world.take_dirty();
-        let Some(dir) = self.state_dir.as_deref() else { return };
-        if dirty.params
-            && let Err(e) = self.world.params().save_overrides(dir)
-        {
-            tracing::error!(
-                "saving parameters to {} failed: {e}; changes live until restart",
-                dir.display()
-            );
-        }
-        if dirty.missions
-            && let Err(e) = crate::mission::persist::save(dir, self.world.missions())
-        {
-            tracing::error!(
-                "saving missions to {} failed: {e}; they live until restart",
-                dir.display()
-            );
-        }
+        Self { world, links, encoders, pacing, tlog, stats: DecodeStats::default() }
     }
 
     /// Runs until `shutdown` resolves.
@@ -117,10 +80,8 @@ impl Runner {
             let wake = self.next_wake(start, now);
             tokio::select! {
                 r = rx.recv() => match r {
-                    Some(d) => {
-                        self.on_datagram(d, self.sim_now(start), &mut out);
-                        self.persist();
-                    }
+                    // The world stores changes through its sink before it answers them.
+                    Some(d) => self.on_datagram(d, self.sim_now(start), &mut out),
                     None => break,
                 },
                 () = tokio::time::sleep_until(wake) => {}

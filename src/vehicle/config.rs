@@ -1,4 +1,7 @@
-//! Everything the vehicle needs from the parameters, read once when it is created.
+//! Everything the vehicle needs from the parameters. The world re-derives it whenever a
+//! parameter changes ([`crate::vehicle::Vehicle::apply_params`]): the flight settings apply at
+//! once, the airframe, physics and gains (`apply = "disarmed"` in `params/*.toml`) when the
+//! vehicle is disarmed on the ground.
 
 use crate::control::Gains;
 use crate::dynamics::{Airframe, PhysicsConfig};
@@ -6,7 +9,7 @@ use crate::params::ParamStore;
 use crate::planner::config::PlannerConfig;
 
 /// Vehicle settings in SI units.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct VehicleConfig {
     /// Airframe constants.
     pub airframe: Airframe,
@@ -22,6 +25,9 @@ pub struct VehicleConfig {
     pub rtl_alt_m: f64,
     /// Mission cruise speed (MPC_XY_CRUISE), m/s.
     pub cruise_mps: f64,
+    /// Largest horizontal speed a DO_CHANGE_SPEED may ask for (MPC_XY_VEL_MAX), m/s; above it
+    /// the request is clipped.
+    pub max_xy_mps: f64,
     /// Default acceptance radius (NAV_ACC_RAD), m.
     pub acceptance_m: f64,
     /// Time on the ground after touchdown before disarming (COM_DISARM_LAND), s.
@@ -49,6 +55,7 @@ impl VehicleConfig {
             takeoff_alt_m: or("MIS_TAKEOFF_ALT", 10.0),
             rtl_alt_m: or("RTL_RETURN_ALT", 30.0),
             cruise_mps: or("MPC_XY_CRUISE", 10.0),
+            max_xy_mps: or("MPC_XY_VEL_MAX", 15.0),
             acceptance_m: or("NAV_ACC_RAD", 5.0),
             disarm_after_land_s: or("COM_DISARM_LAND", 2.0),
             battery_drain_s: or("SIM_BAT_DRAIN", 1200.0),
@@ -56,6 +63,14 @@ impl VehicleConfig {
             battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,
             prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
         }
+    }
+
+    /// Whether `other` differs from `self` in what only applies disarmed on the ground (the
+    /// airframe, physics and controller gains the helicopter is built with).
+    pub fn helicopter_differs(&self, other: &Self) -> bool {
+        self.airframe != other.airframe
+            || self.gains != other.gains
+            || self.physics != other.physics
     }
 
     /// The lowest flight level's altitude above home, m (legs are planned from there).

@@ -98,6 +98,9 @@ pub struct Vehicle {
     battery: Battery,
     /// Largest path cross-track error seen, m.
     max_cross_track_m: f64,
+    /// Settings set while flying that apply at the next disarm on the ground (airframe,
+    /// physics, gains).
+    pending_cfg: Option<VehicleConfig>,
 }
 
 impl Vehicle {
@@ -124,7 +127,47 @@ impl Vehicle {
             speed_override_mps: None,
             battery: Battery::full(),
             max_cross_track_m: 0.0,
+            pending_cfg: None,
         }
+    }
+
+    /// Re-derives the settings from `params` (after a PARAM_SET). Flight settings apply at
+    /// once; the airframe, physics and gains at once when disarmed on the ground (the
+    /// helicopter is rebuilt where it stands), else at the next disarm on the ground. Returns
+    /// whether some of them wait for that.
+    pub fn apply_params(&mut self, params: &crate::params::ParamStore) -> bool {
+        let new = VehicleConfig::from_params(params);
+        let waits = new.helicopter_differs(&self.cfg);
+        self.cfg = VehicleConfig {
+            airframe: self.cfg.airframe,
+            gains: self.cfg.gains,
+            physics: self.cfg.physics,
+            ..new.clone()
+        };
+        self.pending_cfg = waits.then_some(new);
+        self.apply_pending_cfg();
+        self.pending_cfg.is_some()
+    }
+
+    /// Rebuilds the helicopter with pending settings once disarmed on the ground.
+    fn apply_pending_cfg(&mut self) {
+        if self.armed || !self.heli.on_ground() {
+            return;
+        }
+        let Some(cfg) = self.pending_cfg.take() else { return };
+        let p = self.heli.true_state().pos_ned_m;
+        let c = &cfg;
+        self.heli = Helicopter::new(
+            c.airframe,
+            c.gains,
+            c.physics,
+            c.physics.seed,
+            Vector3::new(p.x, p.y, 0.0),
+        );
+        self.cfg.airframe = cfg.airframe;
+        self.cfg.gains = cfg.gains;
+        self.cfg.physics = cfg.physics;
+        self.hold_here();
     }
 
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]).
@@ -142,6 +185,8 @@ impl Vehicle {
         // 4. bookkeeping: path error, battery.
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
+        // 5. settings that wait for the ground.
+        self.apply_pending_cfg();
         events
     }
 

@@ -1,9 +1,13 @@
 //! COMMAND_LONG / COMMAND_INT handling: every command gets exactly one COMMAND_ACK from
 //! component 1, addressed to the sender, at once (MAVSDK's byte-identical retries are answered
 //! the same way, so handlers are idempotent). NaN parameters mean "keep current".
+//! Coordinates, altitudes and speeds are range-checked first ([`super::command_args`]).
 
 use super::World;
+use super::command_args::{self, Bounds, SpeedRequest, Target};
 use super::outbound::{Dest, LinkId, Outbound, Payload};
+use crate::geo::LocalFrame;
+use crate::mission::feasibility::Limits;
 use crate::protocol::MavId;
 use crate::protocol::command::{CommandRequest, ack};
 use crate::telemetry::encode;
@@ -110,13 +114,19 @@ impl World {
             id::DO_SET_MODE => self.do_set_mode(req, now, out),
             id::MISSION_START => self.switch_mode(FlightMode::Mission, now, out),
             id::NAV_RETURN_TO_LAUNCH => self.switch_mode(FlightMode::Return, now, out),
-            id::NAV_LAND => self.switch_mode(FlightMode::Land, now, out),
-            id::NAV_TAKEOFF => {
+            id::NAV_LAND => match self.checked_target(req, "Land", out) {
+                // Lands where it is; a position given must still be a valid one.
+                Ok(_) => self.switch_mode(FlightMode::Land, now, out),
+                Err(v) => v,
+            },
+            id::NAV_TAKEOFF => match self.checked_target(req, "Takeoff", out) {
                 // param7 is an AMSL altitude (QGroundControl) or NaN (MAVSDK: MIS_TAKEOFF_ALT).
-                let alt_amsl_m = req.param(7).map(f64::from);
-                let r = self.vehicle.takeoff(alt_amsl_m, &self.missions, now);
-                self.verdict(r, out)
-            }
+                Ok(t) => {
+                    let r = self.vehicle.takeoff(t.alt_amsl_m, &self.missions, now);
+                    self.verdict(r, out)
+                }
+                Err(v) => v,
+            },
             id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
             id::DO_REPOSITION => self.reposition(req, now, out),
             id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
@@ -282,22 +292,59 @@ impl World {
         now: SimTime,
         out: &mut Vec<Outbound>,
     ) -> Verdict {
-        let alt_amsl_m = req.param(7).map(f64::from);
-        let r = self.vehicle.reposition(req.lat_lon_deg(), alt_amsl_m, &self.missions, now);
+        let t = match self.checked_target(req, "Reposition", out) {
+            Ok(t) => t,
+            Err(v) => return v,
+        };
+        let r = self.vehicle.reposition(t.lat_lon_deg, t.alt_amsl_m, &self.missions, now);
         self.verdict(r, out)
     }
 
-    /// DO_CHANGE_SPEED: param2 = ground speed, m/s (−1 or NaN = unchanged); replans a mission.
+    /// Params 5/6/7 checked against the world's bounds, or DENIED with the reason said.
+    fn checked_target(
+        &mut self,
+        req: &CommandRequest,
+        what: &str,
+        out: &mut Vec<Outbound>,
+    ) -> Result<Target, Verdict> {
+        let home = self.vehicle.home();
+        let bounds = Bounds {
+            home,
+            here: LocalFrame::new(home).to_geo(self.vehicle.pos_ned_m()),
+            limits: Limits::from_params(&self.params),
+        };
+        command_args::target(req, what, &bounds).map_err(|why| {
+            self.say(Severity::Critical, &why, out);
+            Verdict::with(MavResult::MAV_RESULT_DENIED)
+        })
+    }
+
+    /// DO_CHANGE_SPEED: param2 = ground speed, m/s (−1 unchanged, −2 MPC_XY_CRUISE; above
+    /// MPC_XY_VEL_MAX clipped); replans a mission.
     fn change_speed(
         &mut self,
         req: &CommandRequest,
         now: SimTime,
         out: &mut Vec<Outbound>,
     ) -> Verdict {
-        let Some(v) = req.param(2).filter(|v| *v > 0.0) else {
-            return Verdict::accepted();
+        let cfg = self.vehicle.config();
+        let (cruise, max) = (cfg.cruise_mps, cfg.max_xy_mps);
+        let v = match command_args::speed(req, max) {
+            Ok(SpeedRequest::Unchanged) => return Verdict::accepted(),
+            Ok(SpeedRequest::Default) => cruise,
+            Ok(SpeedRequest::Set(v, clipped)) => {
+                if clipped {
+                    let text = format!("Speed clipped to MPC_XY_VEL_MAX {max} m/s");
+                    self.say(Severity::Warning, &text, out);
+                }
+                v
+            }
+            Err(why) => {
+                self.say(Severity::Critical, &why, out);
+                return Verdict::with(MavResult::MAV_RESULT_DENIED);
+            }
         };
-        let r = self.vehicle.change_speed(f64::from(v), &self.missions, now);
+        let r = self.vehicle.change_speed(v, &self.missions, now);
         self.verdict(r, out)
     }
 

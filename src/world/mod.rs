@@ -4,8 +4,11 @@
 //! Neither reads a clock nor touches a socket: both return [`Outbound`] messages for the
 //! runtime to send.
 
+mod command_args;
 pub mod commands;
 pub mod outbound;
+pub mod sink;
+mod stored;
 pub mod upload_check;
 
 use crate::geo::GeoPoint;
@@ -46,15 +49,6 @@ pub struct WorldConfig {
     pub missions: MissionStore,
 }
 
-/// What changed since the runtime last persisted state.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct Dirty {
-    /// A parameter changed.
-    pub params: bool,
-    /// The stored mission or fence changed.
-    pub missions: bool,
-}
-
 /// One vehicle and its links.
 #[derive(Debug)]
 pub struct World {
@@ -63,7 +57,8 @@ pub struct World {
     links: Vec<Scheduler>,
     params: ParamStore,
     param_svc: ParamService,
-    dirty: Dirty,
+    /// Where changes are made durable before they are answered.
+    sink: Box<dyn sink::StateSink>,
     missions: MissionStore,
     mission_svc: MissionService,
     /// The link the current mission transfer runs on (for retries).
@@ -75,8 +70,7 @@ pub struct World {
 impl World {
     /// A vehicle standing disarmed at home.
     pub fn new(cfg: WorldConfig) -> Self {
-        let max_items =
-            cfg.params.get_i32("MIS_ITEMS_MAX").map_or(1000, |n| n.clamp(1, 65535) as u16);
+        let max_items = stored::max_items(&cfg.params);
         let vehicle = Vehicle::new(VehicleConfig::from_params(&cfg.params), cfg.home);
         Self {
             own: cfg.own,
@@ -84,12 +78,18 @@ impl World {
             links: cfg.links.iter().map(|p| Scheduler::new(*p)).collect(),
             params: cfg.params,
             param_svc: ParamService::new(cfg.own),
-            dirty: Dirty::default(),
+            sink: Box::new(sink::MemorySink),
             mission_svc: MissionService::new(cfg.own, max_items),
             missions: cfg.missions,
             mission_link: LinkId(0),
             statustext_id: 0,
         }
+    }
+
+    /// Stores missions and parameters through `sink` before answering (default: in memory).
+    pub fn with_sink(mut self, sink: Box<dyn sink::StateSink>) -> Self {
+        self.sink = sink;
+        self
     }
 
     /// The vehicle's identity.
@@ -115,11 +115,6 @@ impl World {
     /// The stored mission and fence.
     pub fn missions(&self) -> &MissionStore {
         &self.missions
-    }
-
-    /// What changed since the last call (the runtime persists it).
-    pub fn take_dirty(&mut self) -> Dirty {
-        std::mem::take(&mut self.dirty)
     }
 
     /// Simulated time the vehicle has been ticked to.
@@ -175,12 +170,7 @@ impl World {
             | MavMessage::MISSION_CLEAR_ALL(_) => self.handle_mission(link, from, msg, now, out),
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
-            | MavMessage::PARAM_SET(_) => {
-                let r = self.param_svc.handle(now, from, msg, &mut self.params);
-                out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
-                self.say_all(r.notices, out);
-                self.dirty.params |= !r.changed.is_empty();
-            }
+            | MavMessage::PARAM_SET(_) => self.handle_params(link, from, msg, now, out),
             _ => self.handle_legacy(link, from, msg, now, out),
         }
     }
@@ -279,8 +269,8 @@ impl World {
         }
     }
 
-    /// Checks a complete upload (or a clear) against the rest of the vehicle and commits it
-    /// to the store; a refusal leaves the store as it was.
+    /// Checks a complete upload (or a clear) against the rest of the vehicle, stores it and
+    /// commits it; a refusal or a failed save leaves the store as it was.
     fn commit_mission_change(&mut self, change: MissionChange) -> Result<(), Refusal> {
         match change {
             MissionChange::Replace { kind, items } => {
@@ -292,12 +282,16 @@ impl World {
                 feasibility::check_feasibility(kind, &items, &env)
                     .map_err(|e| Refusal::from_validation(&e))?;
                 upload_check::check(self.vehicle.home(), &self.missions, kind, &items)?;
-                self.missions.replace(kind, items).map_err(|e| Refusal::from_validation(&e))?;
+                let mut next = self.missions.clone();
+                next.replace(kind, items).map_err(|e| Refusal::from_validation(&e))?;
+                self.store_missions(next)
             }
-            MissionChange::Clear(kinds) => kinds.into_iter().for_each(|k| self.missions.clear(k)),
+            MissionChange::Clear(kinds) => {
+                let mut next = self.missions.clone();
+                kinds.into_iter().for_each(|k| next.clear(k));
+                self.store_missions(next)
+            }
         }
-        self.dirty.missions = true;
-        Ok(())
     }
 
     /// Advances simulated time to `now`: the vehicle ticks every [`LOGIC_TICK`] up to it, and
