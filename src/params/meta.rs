@@ -9,7 +9,7 @@
 //! When a set value takes effect ([`Apply`]) is optional per entry: `reboot_required = true`
 //! (PX4's field: only after a restart), `apply = "disarmed"` (at once while disarmed on the
 //! ground, else at the next disarm on the ground) or `apply = "never"` (accepted and stored for
-//! ground stations, not used by the simulation). Without either it applies at once.
+//! ground stations, not used by the flying vehicle). Without either it applies at once.
 
 use serde::Deserialize;
 
@@ -71,7 +71,7 @@ pub enum Apply {
     Disarmed,
     /// Only after a restart (PX4's `reboot_required`).
     Restart,
-    /// Never: stored and served for ground stations, not used by the simulation.
+    /// Never: stored and served for ground stations, not used by the flying vehicle.
     Never,
 }
 
@@ -82,7 +82,7 @@ impl Apply {
             Apply::Now => "at once",
             Apply::Disarmed => "when disarmed on the ground",
             Apply::Restart => "after restart",
-            Apply::Never => "not simulated",
+            Apply::Never => "no effect in flight",
         }
     }
 }

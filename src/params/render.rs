@@ -75,9 +75,9 @@ pub fn render_markdown(metas: &[ParamMeta]) -> String {
          applied at once while disarmed on the ground, the helicopter being rebuilt with them; \
          set in flight, they are stored and apply at the next disarm on the ground, and the \
          answer adds a STATUSTEXT saying so), **after restart** (PX4's `reboot_required`: \
-         stored, used from the next start; the answer adds a STATUSTEXT saying so) or **not \
-         simulated** (stored and served for ground stations; the answer adds a STATUSTEXT \
-         saying it has no effect).\n",
+         stored, used from the next start; the answer adds a STATUSTEXT saying so) or **no \
+         effect in flight** (stored and served for ground stations or offline tools; the \
+         answer adds a STATUSTEXT saying so).\n",
     );
     for (group, params) in groups {
         out.push_str(&format!("\n## {group} (`params/{group}.toml`)\n\n"));

@@ -66,11 +66,12 @@ impl VehicleConfig {
     }
 
     /// Whether `other` differs from `self` in what only applies disarmed on the ground (the
-    /// airframe, physics and controller gains the helicopter is built with).
+    /// airframe, physics and controller gains the helicopter is built with; the smoothing
+    /// step is for `hexpilot smooth` only and does not count).
     pub fn helicopter_differs(&self, other: &Self) -> bool {
-        self.airframe != other.airframe
-            || self.gains != other.gains
-            || self.physics != other.physics
+        let mut physics = other.physics;
+        physics.smoothing_step_s = self.physics.smoothing_step_s;
+        self.airframe != other.airframe || self.gains != other.gains || self.physics != physics
     }
 
     /// The lowest flight level's altitude above home, m (legs are planned from there).

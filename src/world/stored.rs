@@ -58,7 +58,7 @@ impl World {
         for name in changed {
             let when = match self.params.meta(name).map(|m| m.apply) {
                 Some(Apply::Restart) => "applies after restart",
-                Some(Apply::Never) => "not simulated, no effect",
+                Some(Apply::Never) => "no effect in flight",
                 Some(Apply::Disarmed) if waiting => "applies when disarmed on the ground",
                 _ => continue,
             };
