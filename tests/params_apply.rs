@@ -275,7 +275,7 @@ fn waypoint(seq: u16, ned: (f64, f64)) -> MISSION_ITEM_INT_DATA {
         command: MavCmd::MAV_CMD_NAV_WAYPOINT,
         target_system: 1,
         target_component: 1,
-        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
+        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
         current: u8::from(seq == 0),
         autocontinue: 1,
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
