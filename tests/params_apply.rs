@@ -14,7 +14,7 @@ use hexpilot::protocol::codec::Decoded;
 use hexpilot::protocol::command::command_long;
 use hexpilot::protocol::param_protocol::encode_value;
 use hexpilot::telemetry::scheduler::LinkProfile;
-use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::time::SimDuration;
 use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
