@@ -1,7 +1,7 @@
 //! COMMAND_LONG / COMMAND_INT handling: every command gets exactly one COMMAND_ACK from
 //! component 1, addressed to the sender, at once (MAVSDK's byte-identical retries are answered
 //! the same way, so handlers are idempotent). NaN parameters mean "keep current".
-//! Coordinates, altitudes and speeds are range-checked first ([`super::command_args`]).
+//! Coordinates, altitudes and speeds are range-checked first (`world/command_args.rs`).
 
 use super::World;
 use super::command_args::{self, Bounds, SpeedRequest, Target};
