@@ -12,6 +12,7 @@ use hexpilot::runtime::runner::Runner;
 use hexpilot::runtime::tlog::TlogWriter;
 use hexpilot::runtime::udp::UdpLink;
 use hexpilot::telemetry::scheduler::LinkProfile;
+use hexpilot::world::sink::DirSink;
 use hexpilot::world::{World, WorldConfig};
 use std::io::BufWriter;
 use std::net::{IpAddr, SocketAddr};
@@ -148,6 +149,10 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
     let api = bind_link("API", api_bind, api_remote, "--instance (or --bind)").await?;
     let own = MavId { system_id: (1 + n) as u8, component_id: 1 };
     let state_dir = args.state_dir.clone().unwrap_or_else(|| PathBuf::from(format!("state/{n}")));
+    match hexpilot::persist::clean_stale_temp_files(&state_dir) {
+        Ok(removed) => removed.iter().for_each(|p| tracing::info!("removed stale {}", p.display())),
+        Err(e) => tracing::warn!("cleaning {} failed: {e}", state_dir.display()),
+    }
     let params = load_params(&args.params, &state_dir)?;
     let signing =
         super::signing::setup(args.signing_key.as_deref(), &args.unsigned_link, &state_dir)?;
@@ -159,7 +164,8 @@ async fn run_async(args: RunArgs, home: GeoPoint) -> Result<()> {
         params,
         missions: load_missions(&state_dir),
     })
-    .with_signing(signing);
+    .with_signing(signing)
+    .with_sink(Box::new(DirSink::new(state_dir.clone())));
     let tlog = match &args.tlog {
         Some(p) => {
             let f = std::fs::File::create(p)

@@ -81,7 +81,8 @@ impl Runner {
         }
     }
 
-    /// Persist changed parameters and missions in `dir`.
+    /// Keep the signing key and signing state in `dir` (missions and parameters are saved by
+    /// the world's sink before they are acknowledged).
     pub fn with_state_dir(mut self, dir: PathBuf) -> Self {
         self.signing_saver = Some(StateSaver::new(dir.clone()));
         self.state_dir = Some(dir);
@@ -89,28 +90,11 @@ impl Runner {
     }
 
     fn persist(&mut self) {
-        let dirty = self.world.take_dirty();
         let Some(dir) = self.state_dir.as_deref() else { return };
         if let Some(change) = self.world.take_key_change()
             && let Err(e) = signing_store::save_key(dir, &change)
         {
             tracing::error!("{e}; the signing key change lives until restart");
-        }
-        if dirty.params
-            && let Err(e) = self.world.params().save_overrides(dir)
-        {
-            tracing::error!(
-                "saving parameters to {} failed: {e}; changes live until restart",
-                dir.display()
-            );
-        }
-        if dirty.missions
-            && let Err(e) = crate::mission::persist::save(dir, self.world.missions())
-        {
-            tracing::error!(
-                "saving missions to {} failed: {e}; they live until restart",
-                dir.display()
-            );
         }
     }
 
@@ -132,6 +116,8 @@ impl Runner {
             let wake = self.next_wake(start, now);
             tokio::select! {
                 r = rx.recv() => match r {
+                    // The world stores missions and parameters through its sink before it
+                    // answers them; a signing key change is stored here, before the flush.
                     Some(d) => {
                         self.on_datagram(d, self.sim_now(start), &mut out);
                         self.persist();
