@@ -271,11 +271,15 @@ fn items_change_speed_and_land() {
     assert!(last.ned_m[0].abs() < 20.0 && last.ned_m[1].abs() < 20.0, "lands at home");
     assert_eq!(plan.points[1].maneuver, Maneuver::Takeoff);
     assert!((plan.points[1].t_s - 30.0 / 2.5).abs() < 1e-9);
-    // A low takeoff altitude is raised to the lowest flight level (30 m by default).
+    // A takeoff altitude is flown as written (the levels fit the mission), but one below the
+    // safety floor HEX_ALT_MIN_M (5 m by default) is raised to it.
     let mut low = items;
     low[0].z = 10.0;
     let plan = plan_items(&PlannerConfig::default(), &HOME, &low, &Fence::default()).expect("plan");
-    assert_eq!(plan.points[1].alt_rel_m, 30.0);
+    assert_eq!(plan.points[1].alt_rel_m, 10.0);
+    low[0].z = 2.0;
+    let plan = plan_items(&PlannerConfig::default(), &HOME, &low, &Fence::default()).expect("plan");
+    assert_eq!(plan.points[1].alt_rel_m, 5.0);
 }
 
 #[test]
@@ -301,6 +305,6 @@ fn config_default_matches_params_toml_and_lookup_overrides() {
         assert_ne!(changed, PlannerConfig::default(), "{name} is not read");
         names.push(name);
     }
-    assert_eq!(names.len(), 19);
+    assert_eq!(names.len(), 21);
     assert_eq!(PlannerConfig::from_lookup(&|_| None), PlannerConfig::default());
 }

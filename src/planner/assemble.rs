@@ -52,6 +52,7 @@ pub(super) fn chain_point(
         target: None,
         leg,
         len_m,
+        climb_from: None,
     }
 }
 
@@ -75,19 +76,26 @@ pub(super) fn append_leg(
             let iv = alg1(piv, &step, lim.dy).unwrap_or(piv);
             out.push(chain_point(lat, State { heading: s.heading, ..p }, step, iv, leg, 0.0));
         }
+        let mut straight = (lim.straight, s_m);
         if dl != 0 {
-            let step = Step { kind: StepKind::Pitch, s_m: 0.0, lim: lim.pitch };
+            let par = s.heading & 1;
+            let step = Step { kind: StepKind::Pitch, s_m: 0.0, lim: lim.pitch_for(dl, par) };
             let iv = alg1(piv, &step, lim.dy).unwrap_or(piv);
-            let mut cp = chain_point(lat, State { lev: s.lev, ..p }, step, iv, leg, cfg.level_m);
+            // CTOL: a climbing segment to the next cell. VTOL: the level change is flown along
+            // the following Straight; the Pitch point marks where it starts (no length).
+            let mut cp = chain_point(lat, State { lev: s.lev, ..p }, step, iv, leg, 0.0);
             if ctol {
                 let (dq, dr) = STEP[s.heading];
                 cp.hex = Hex::new(cp.hex.q + dq, cp.hex.r + dr);
                 cp.len_m = s_m.hypot(cfg.level_m);
+            } else {
+                cp.climb_from = Some(lat.win.lmin + p.lev as i32);
+                straight = (lim.straight_after_pitch(dl, par), s_m.hypot(cfg.level_m));
             }
             out.push(cp);
         }
-        let step = Step { kind: StepKind::Straight, s_m, lim: lim.straight };
-        out.push(chain_point(lat, s, step, path.intervals[i], leg, s_m));
+        let step = Step { kind: StepKind::Straight, s_m, lim: straight.0 };
+        out.push(chain_point(lat, s, step, path.intervals[i], leg, straight.1));
     }
 }
 
@@ -132,6 +140,7 @@ fn profile(
 /// Builds the plan: speeds (maximal feasible), time stamps and positions.
 pub(super) fn finish(
     cfg: &PlannerConfig,
+    lat: &Lattice,
     frame: &LocalFrame,
     start_iv: Interval,
     chain: Vec<ChainPoint>,
@@ -146,7 +155,7 @@ pub(super) fn finish(
             t_s += segment_time_s(&c.step, c.len_m, ivs[i - 1].hi, ivs[i].hi, dy, cfg.vz_mps);
         }
         let (n, e) = c.hex.to_ne_m(cfg.cell_m);
-        let alt = f64::from(c.level) * cfg.level_m;
+        let alt = lat.alt_of_level_m(c.climb_from.unwrap_or(c.level));
         let maneuver = match c.step.kind {
             StepKind::Start => Maneuver::Start,
             StepKind::Straight => Maneuver::Straight,
@@ -178,6 +187,7 @@ pub(super) fn finish(
         dynamics: dy,
         cell_m: cfg.cell_m,
         level_m: cfg.level_m,
+        level_base_m: lat.base_m,
     })
 }
 
@@ -198,8 +208,12 @@ pub struct ChainPoint {
     pub target: Option<Interval>,
     /// Leg index.
     pub leg: usize,
-    /// Geometric length of the maneuver (Pitch: vertical or climbing length), m.
+    /// Geometric length of the maneuver (CTOL Pitch: climbing length; a Straight flown with a
+    /// VTOL level change: its climbing length), m.
     pub len_m: f64,
+    /// A VTOL Pitch point: the level it leaves (its position is there; the level change is
+    /// flown along the next Straight).
+    pub climb_from: Option<i32>,
 }
 
 /// Speed interval and chosen speed per point: exact (forward with targets, backward, maxima).

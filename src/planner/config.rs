@@ -71,6 +71,10 @@ pub struct PlannerConfig {
     pub lat_accel_mps2: f64,
     /// Vertical speed for takeoff, landing and slow Pitches, m/s (`HEX_VZ`).
     pub vz_mps: f64,
+    /// Largest climb rate while a VTOL changes level along a Straight, m/s (`HEX_VZ_UP`).
+    pub climb_max_mps: f64,
+    /// Largest descent rate while a VTOL changes level along a Straight, m/s (`HEX_VZ_DN`).
+    pub descent_max_mps: f64,
     /// CTOL minimum speed, m/s (`HEX_CTOL_VMIN`).
     pub ctol_min_mps: f64,
     /// CTOL minimum turn radius, m (`HEX_CTOL_RMIN`).
@@ -83,8 +87,8 @@ impl Default for PlannerConfig {
     fn default() -> Self {
         PlannerConfig {
             cell_m: 20.0,
-            level_m: 15.0,
-            alt_min_m: 30.0,
+            level_m: 5.0,
+            alt_min_m: 5.0,
             alt_max_m: 150.0,
             margin_m: 5.0,
             window_m: 600.0,
@@ -93,11 +97,13 @@ impl Default for PlannerConfig {
             mode: VehicleMode::Vtol,
             straight_max_mps: 15.0,
             turn_max_mps: 8.0,
-            pitch_max_mps: 3.0,
+            pitch_max_mps: 15.0,
             accel_mps2: 2.0,
             decel_mps2: 2.5,
             lat_accel_mps2: 2.5,
             vz_mps: 2.5,
+            climb_max_mps: 3.0,
+            descent_max_mps: 1.5,
             ctol_min_mps: 8.0,
             ctol_rmin_m: 15.0,
             max_expansions: 5_000_000,
@@ -142,6 +148,8 @@ impl PlannerConfig {
             decel_mps2: f("HEX_DEC", d.decel_mps2, 0.05, 50.0),
             lat_accel_mps2: f("HEX_LAT_ACC", d.lat_accel_mps2, 0.05, 50.0),
             vz_mps: f("HEX_VZ", d.vz_mps, 0.1, 20.0),
+            climb_max_mps: f("HEX_VZ_UP", d.climb_max_mps, 0.1, 20.0),
+            descent_max_mps: f("HEX_VZ_DN", d.descent_max_mps, 0.1, 20.0),
             ctol_min_mps: f("HEX_CTOL_VMIN", d.ctol_min_mps, 0.0, 100.0),
             ctol_rmin_m: f("HEX_CTOL_RMIN", d.ctol_rmin_m, 0.0, 5000.0),
             max_expansions: f("HEX_EXP_MAX", f64::from(d.max_expansions), 1.0, 2.0e9) as u32,

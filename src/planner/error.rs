@@ -62,11 +62,14 @@ pub enum PlanError {
     },
     /// A waypoint altitude outside the flight levels.
     #[error(
-        "leg {leg}: altitude {alt_m:.1} m above home is outside the flight levels {min_m:.0}..{max_m:.0} m (HEX_ALT_MIN_M/HEX_ALT_MAX_M)"
+        "{}altitude {alt_m:.1} m above home is outside the flight levels {min_m:.1}..{max_m:.1} m; fly it between HEX_ALT_MIN_M and HEX_ALT_MAX_M or change them",
+        item.map_or(format!("leg {leg}: "), |s| format!("mission item {s} (leg {leg}): "))
     )]
     AltitudeOutOfRange {
         /// Leg number (0 = start).
         leg: usize,
+        /// The mission item's sequence number, when the goal came from one.
+        item: Option<u16>,
         /// Requested altitude, m.
         alt_m: f64,
         /// Lowest level altitude, m.

@@ -25,18 +25,20 @@ fn snap(
     lat: &Lattice,
     (n, e, alt): (f64, f64, f64),
     leg: usize,
+    item_seq: Option<u16>,
 ) -> Result<(usize, usize), PlanError> {
     if !(n.is_finite() && e.is_finite() && alt.is_finite()) {
         return Err(PlanError::NotFinite { leg, north_m: n, east_m: e, alt_m: alt });
     }
-    let lv = (alt / cfg.level_m).round() as i32;
+    let lv = ((alt - lat.base_m) / lat.level_m).round().clamp(-1e9, 1e9) as i32;
     let lmax = lat.win.lmin + lat.win.nlev as i32 - 1;
     if lv < lat.win.lmin || lv > lmax {
         return Err(PlanError::AltitudeOutOfRange {
             leg,
+            item: item_seq,
             alt_m: alt,
-            min_m: f64::from(lat.win.lmin) * cfg.level_m,
-            max_m: f64::from(lmax) * cfg.level_m,
+            min_m: cfg.alt_min_m,
+            max_m: cfg.alt_max_m,
         });
     }
     let lev = (lv - lat.win.lmin) as usize;
@@ -49,7 +51,7 @@ fn snap(
         Some(c) => lat.blocking_zones(c, lev, cfg.margin_m).join(", "),
         None => "no cell of the search area".to_string(),
     };
-    let alt_m = f64::from(lv) * cfg.level_m;
+    let alt_m = lat.alt_of_level_m(lv);
     Err(if leg == 0 {
         PlanError::StartBlocked { north_m: n, east_m: e, alt_m, zone }
     } else {
@@ -68,7 +70,7 @@ pub fn plan_on_lattice(
     start: &StartState,
     goals: &[Waypoint],
 ) -> Result<Plan, PlanError> {
-    let (cell, lev) = snap(cfg, lat, (start.north_m, start.east_m, start.alt_rel_m), 0)?;
+    let (cell, lev) = snap(cfg, lat, (start.north_m, start.east_m, start.alt_rel_m), 0, None)?;
     let state = State { cell, lev, heading: heading_from_deg(start.heading_deg) };
     let start_iv = Interval::new(start.speed_mps.max(0.0), start.speed_mps.max(0.0));
     let probe = MoveTable::new(cfg, Limits::for_leg(cfg, cfg.straight_max_mps));
@@ -86,7 +88,7 @@ pub fn plan_on_lattice(
     for (k, g) in goals.iter().enumerate() {
         lp.leg(k, g, k + 1 == goals.len())?;
     }
-    finish(cfg, frame, start_iv, lp.chain, lp.legs)
+    finish(cfg, lat, frame, start_iv, lp.chain, lp.legs)
 }
 
 /// The running state of a mission being planned leg by leg.
@@ -104,7 +106,7 @@ impl LegPlanner<'_> {
     /// Plans leg `k` (0-based) to `g`; the last leg must end at the minimum speed.
     fn leg(&mut self, k: usize, g: &Waypoint, last: bool) -> Result<(), PlanError> {
         let (cfg, leg) = (self.cfg, k + 1);
-        let goal = snap(cfg, self.lat, (g.north_m, g.east_m, g.alt_rel_m), leg)?;
+        let goal = snap(cfg, self.lat, (g.north_m, g.east_m, g.alt_rel_m), leg, g.item_seq)?;
         let limits = Limits::for_leg(cfg, g.speed_max_mps.unwrap_or(cfg.straight_max_mps));
         let target = last.then(|| Interval::new(limits.straight.lo, limits.straight.lo));
         let goal_heading = g.heading_deg.map(heading_from_deg);

@@ -6,6 +6,7 @@ use super::config::PlannerConfig;
 use super::error::PlanError;
 use super::lattice::{Lattice, Window};
 use super::legs::plan_on_lattice;
+use super::levels::LevelGrid;
 use super::plan::Plan;
 pub use super::waypoint::{StartState, Waypoint};
 use super::zones::ZoneNe;
@@ -27,7 +28,7 @@ pub fn plan_mission(
     start: &StartState,
     goals: &[Waypoint],
 ) -> Result<Plan, PlanError> {
-    let (lmin, lmax) = check_config(cfg)?;
+    check_config(cfg)?;
     if goals.is_empty() {
         return Err(PlanError::NoWaypoints);
     }
@@ -45,14 +46,26 @@ pub fn plan_mission(
             start.speed_mps, start.heading_deg
         )));
     }
+    // The levels of this plan: the waypoints' own altitudes (see `levels.rs`).
+    let alts: Vec<f64> = goals.iter().map(|g| g.alt_rel_m).collect();
+    let grid = LevelGrid::choose(cfg, start.alt_rel_m, &alts);
+    let zones = ZoneNe::from_fence(fence, frame);
+    let (lmin, lmax) = grid.range(cfg);
+    if lmin > lmax {
+        return Err(PlanError::BadConfig(format!(
+            "no flight level between HEX_ALT_MIN_M {} m and HEX_ALT_MAX_M {} m",
+            cfg.alt_min_m, cfg.alt_max_m
+        )));
+    }
+    let (lmin, lmax) = searched_levels(cfg, &grid, start, &alts, &zones, (lmin, lmax));
+    let cfg = &PlannerConfig { level_m: grid.step_m, ..cfg.clone() };
     let mut pts = vec![(start.north_m, start.east_m)];
     pts.extend(goals.iter().map(|g| (g.north_m, g.east_m)));
     let win = Window::around(&pts, cfg.window_m, cfg.cell_m, lmin, lmax);
     if win.nstates() > MAX_STATES {
         return Err(PlanError::AreaTooLarge { states: win.nstates(), max: MAX_STATES });
     }
-    let lat =
-        Lattice::new(win, cfg.cell_m, cfg.level_m, cfg.margin_m, ZoneNe::from_fence(fence, frame));
+    let lat = Lattice::with_levels(win, cfg.cell_m, grid, cfg.margin_m, zones);
     plan_on_lattice(cfg, frame, &lat, start, goals)
 }
 
@@ -70,7 +83,33 @@ pub fn plan_to(
     plan_mission(cfg, frame, fence, start, std::slice::from_ref(goal))
 }
 
-fn check_config(cfg: &PlannerConfig) -> Result<(i32, i32), PlanError> {
+/// The levels worth searching, inside `(lmin, lmax)`: from the lowest to the highest of the
+/// start and goals, widened to one level beyond every zone's altitude band (grown by the
+/// margin). Outside that span every level has the same blocked cells as the span's nearest
+/// edge, so a path through it is never shorter than the same path moved to that edge (one
+/// Pitch fewer each way): dropping those levels loses no optimal plan and saves the search
+/// their states. An altitude outside `(lmin, lmax)` is left outside, so it is refused.
+fn searched_levels(
+    cfg: &PlannerConfig,
+    grid: &LevelGrid,
+    start: &StartState,
+    alts: &[f64],
+    zones: &[ZoneNe],
+    (lmin, lmax): (i32, i32),
+) -> (i32, i32) {
+    let levels =
+        std::iter::once(start.alt_rel_m).chain(alts.iter().copied()).map(|a| grid.nearest(a));
+    let (mut lo, mut hi) = levels.fold((i32::MAX, i32::MIN), |(l, h), k| (l.min(k), h.max(k)));
+    for (b0, b1) in zones.iter().filter_map(|z| z.alt_band_rel_m) {
+        let pad = 0.5 * grid.step_m + cfg.margin_m;
+        lo = lo.min(grid.nearest(b0 - pad).saturating_sub(1));
+        hi = hi.max(grid.nearest(b1 + pad).saturating_add(1));
+    }
+    let inside = |k: i32| k.clamp(lmin, lmax);
+    (inside(lo).min(inside(hi)), inside(hi))
+}
+
+fn check_config(cfg: &PlannerConfig) -> Result<(), PlanError> {
     let (lmin, lmax) = cfg.level_range();
     if !(cfg.cell_m > 0.0 && cfg.level_m > 0.0) {
         return Err(PlanError::BadConfig("HEX_CELL_M and HEX_LEVEL_M must be positive".into()));
@@ -81,5 +120,5 @@ fn check_config(cfg: &PlannerConfig) -> Result<(i32, i32), PlanError> {
             cfg.alt_min_m, cfg.alt_max_m, cfg.level_m
         )));
     }
-    Ok((lmin, lmax))
+    Ok(())
 }

@@ -27,6 +27,7 @@ mod error;
 pub mod hex;
 mod lattice;
 mod legs;
+pub mod levels;
 pub mod mission;
 mod moves;
 pub mod plan;
@@ -50,6 +51,7 @@ pub use speed::Dynamics;
 pub mod internals {
     pub use super::lattice::{Lattice, Window};
     pub use super::legs::{plan_on_lattice, queue_span};
+    pub use super::levels::LevelGrid;
     pub use super::moves::{Limits, MoveTable};
     pub use super::search::heuristic::GoalHeuristic;
     pub use super::search::{LegPath, LegQuery, SearchFailure, Searcher, State};

@@ -88,8 +88,8 @@ pub struct MoveTable {
     pub lim_s: Sq,
     /// Turn limits by |k| − 1 (30°, 60°, 90°); `None` = not allowed.
     pub lim_t: [Option<Sq>; 3],
-    /// Pitch limits (squared).
-    pub lim_p: Sq,
+    /// Pitch limits (squared) by direction (0 up, 1 down) and heading parity.
+    pub lim_p: [[Sq; 2]; 2],
     /// 2·accel·s by parity, m²/s².
     pub acc2s: [f32; 2],
     /// 2·decel·s by parity, m²/s².
@@ -105,8 +105,9 @@ pub struct Limits {
     pub straight: Interval,
     /// Turn limits by |k| − 1; `None` = not allowed.
     pub turn: [Option<Interval>; 3],
-    /// Pitch limits.
-    pub pitch: Interval,
+    /// Pitch limits by direction (0 up, 1 down) and heading parity (of the Straight the level
+    /// change is flown along); see [`Limits::pitch_for`].
+    pub pitch: [[Interval; 2]; 2],
     /// Acceleration limits.
     pub dy: Dynamics,
 }
@@ -129,13 +130,36 @@ impl Limits {
             let fits = !ctol || r >= cfg.ctol_rmin_m;
             (fits && v >= lo).then_some(Interval::new(lo, v))
         });
-        let pitch = if ctol {
-            Interval::new(lo, hi)
-        } else {
-            Interval::new(0.0, cfg.pitch_max_mps.min(hi))
-        };
+        // A VTOL changes level along the Straight that follows the Pitch: at ground speed v
+        // over a Straight of length s it climbs `level · v / s` m/s, within HEX_VZ_UP/DN.
+        let pitch = std::array::from_fn(|dir| {
+            let vz = if dir == 0 { cfg.climb_max_mps } else { cfg.descent_max_mps };
+            std::array::from_fn(|par| {
+                if ctol {
+                    Interval::new(lo, hi)
+                } else {
+                    let s_m = step_len_cells(par) * cfg.cell_m;
+                    let v = (vz * s_m / cfg.level_m).min(cfg.pitch_max_mps).min(hi);
+                    Interval::new(0.0, v)
+                }
+            })
+        });
         let dy = Dynamics { accel_mps2: cfg.accel_mps2, decel_mps2: cfg.decel_mps2 };
         Limits { straight: Interval::new(lo, hi), turn, pitch, dy }
+    }
+
+    /// The limit of a Pitch by `dl` (+1 up, −1 down) followed by a Straight of parity `par`;
+    /// the speed stays inside it on that Straight too (the level change is flown along it).
+    #[inline]
+    pub fn pitch_for(&self, dl: i32, par: usize) -> Interval {
+        self.pitch[usize::from(dl < 0)][par & 1]
+    }
+
+    /// The limit of the Straight a Pitch by `dl` is flown along (parity `par`): the Straight's
+    /// and the Pitch's together.
+    pub fn straight_after_pitch(&self, dl: i32, par: usize) -> Interval {
+        let p = self.pitch_for(dl, par);
+        Interval::new(self.straight.lo.max(p.lo), self.straight.hi.min(p.hi))
     }
 }
 
@@ -160,7 +184,7 @@ impl MoveTable {
             cost_vert: p as u32,
             lim_s: Sq::from_iv(limits.straight),
             lim_t: limits.turn.map(|t| t.map(Sq::from_iv)),
-            lim_p: Sq::from_iv(limits.pitch),
+            lim_p: limits.pitch.map(|d| d.map(Sq::from_iv)),
             acc2s: [two_s(0, limits.dy.accel_mps2), two_s(1, limits.dy.accel_mps2)],
             dec2s: [two_s(0, limits.dy.decel_mps2), two_s(1, limits.dy.decel_mps2)],
             limits,
@@ -175,6 +199,14 @@ impl MoveTable {
             hi2: fmin(self.lim_s.hi2, iv.hi2 + self.acc2s[par]),
         };
         (r.lo2 <= r.hi2).then_some(r)
+    }
+
+    /// A Pitch by move `mv` (7 up, 8 down) and its Straight of parity `par` from `iv`: the
+    /// speed is inside the Pitch limit at both ends of the Straight.
+    #[inline]
+    pub fn pitch_straight(&self, iv: Sq, mv: u8, par: usize) -> Option<Sq> {
+        let lim = self.lim_p[usize::from(mv == 8)][par];
+        iv.meet(lim).and_then(|it| self.straight(it, par)).and_then(|it| it.meet(lim))
     }
 
     /// The largest cost of one move.

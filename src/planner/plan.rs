@@ -1,7 +1,8 @@
 //! The plan: points with maneuver, speed interval, chosen speed and time; built from the legs'
 //! search paths. Time stamps follow from one constant acceleration per Straight
 //! (`t = 2s / (v₀ + v₁)`; a Straight that starts and ends at rest uses the accelerate/decelerate
-//! triangle), zero time for a Turn in place, and `level / max(v, HEX_VZ)` for a VTOL Pitch.
+//! triangle) and zero time for a Turn in place or a VTOL Pitch (its level change is flown along
+//! the Straight after it, which is timed over its climbing length).
 
 use super::hex::Hex;
 use super::speed::Dynamics;
@@ -50,8 +51,9 @@ pub struct PlanPoint {
     pub alt_rel_m: f64,
     /// The cell.
     pub hex: Hex,
-    /// Flight level index (level · HEX_LEVEL_M = altitude above home); takeoff/land points
-    /// carry the level they leave or reach.
+    /// Flight level index (`Plan::level_base_m + level · Plan::level_m` = altitude above
+    /// home); takeoff/land points carry the level they leave or reach, a VTOL Pitch point the
+    /// level it climbs or descends to (its position is where that change starts).
     pub level: i32,
     /// Heading index 0..12 (30° steps).
     pub heading: usize,
@@ -103,6 +105,8 @@ pub struct Plan {
     pub dynamics: Dynamics,
     /// Cell spacing, m.
     pub cell_m: f64,
-    /// Level height, m.
+    /// Height between this plan's flight levels, m (at most `HEX_LEVEL_M`).
     pub level_m: f64,
+    /// Altitude above home of level 0, m: level k flies at `level_base_m + k · level_m`.
+    pub level_base_m: f64,
 }

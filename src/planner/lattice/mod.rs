@@ -10,6 +10,7 @@
 mod fastdiv;
 
 use crate::planner::hex::{HEADINGS, Hex, SQRT3, STEP, circumradius_m};
+use crate::planner::levels::LevelGrid;
 use crate::planner::zones::ZoneNe;
 use fastdiv::Divisor;
 
@@ -81,6 +82,8 @@ pub struct Lattice {
     pub cell_m: f64,
     /// Level height, m.
     pub level_m: f64,
+    /// Altitude above home of global level 0, m (levels fly at `base + k · level_m`).
+    pub base_m: f64,
     /// Blocked flag per `level · ncells + cell` (level-major).
     pub blocked: Vec<bool>,
     /// Legal-Straight bits (bit h = heading h) per `cell · nlev + level` (cell-major, so the
@@ -98,8 +101,22 @@ pub struct Lattice {
 }
 
 impl Lattice {
-    /// Builds the lattice and rasterises `zones` with clearance `margin_m`.
+    /// Builds the lattice with levels at multiples of `level_m` and rasterises `zones` with
+    /// clearance `margin_m`.
     pub fn new(win: Window, cell_m: f64, level_m: f64, margin_m: f64, zones: Vec<ZoneNe>) -> Self {
+        let grid = LevelGrid { base_m: 0.0, step_m: level_m };
+        Lattice::with_levels(win, cell_m, grid, margin_m, zones)
+    }
+
+    /// As [`Lattice::new`], with global level `k` at `grid.alt_m(k)`.
+    pub fn with_levels(
+        win: Window,
+        cell_m: f64,
+        grid: LevelGrid,
+        margin_m: f64,
+        zones: Vec<ZoneNe>,
+    ) -> Self {
+        let (level_m, base_m) = (grid.step_m, grid.base_m);
         let mut delta = [[0isize; HEADINGS]; 2];
         for (p, row) in delta.iter_mut().enumerate() {
             for (h, d) in row.iter_mut().enumerate() {
@@ -113,6 +130,7 @@ impl Lattice {
             win,
             cell_m,
             level_m,
+            base_m,
             blocked: vec![false; n],
             masks: vec![0; n],
             delta,
@@ -162,9 +180,14 @@ impl Lattice {
         self.masks[cell * self.win.nlev + lev]
     }
 
+    /// Altitude above home of global level `level`, m.
+    pub fn alt_of_level_m(&self, level: i32) -> f64 {
+        self.base_m + f64::from(level) * self.level_m
+    }
+
     /// Altitude above home of level index `lev` (0-based in the window), m.
     pub fn level_alt_m(&self, lev: usize) -> f64 {
-        f64::from(self.win.lmin + lev as i32) * self.level_m
+        self.base_m + f64::from(self.win.lmin + lev as i32) * self.level_m
     }
 
     /// Whether `(cell, lev)` is blocked.

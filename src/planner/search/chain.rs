@@ -33,14 +33,15 @@ impl SearchChain<'_> {
         parent_state(self.lat, self.table.mode, s, mv).map(|p| p.id(self.lat))
     }
 
-    fn mid_step(&self, mv: u8) -> Step {
+    fn mid_step(&self, id: u32, mv: u8) -> Step {
         let lim = self.table.limits;
-        let (k, _) = MOVES[mv as usize];
+        let (k, dl) = MOVES[mv as usize];
         if k != 0 {
             let l = lim.turn[(k.unsigned_abs() - 1) as usize].unwrap_or(Interval::new(0.0, 0.0));
             Step { kind: StepKind::Turn, s_m: 0.0, lim: l }
         } else {
-            Step { kind: StepKind::Pitch, s_m: 0.0, lim: lim.pitch }
+            let par = State::from_id(id, self.lat).heading & 1;
+            Step { kind: StepKind::Pitch, s_m: 0.0, lim: lim.pitch_for(dl, par) }
         }
     }
 }
@@ -51,7 +52,7 @@ impl SpeedChain for SearchChain<'_> {
     fn interval(&self, (id, mid): (u32, bool)) -> Interval {
         if mid {
             let p = self.parent(id).map_or(Interval::new(0.0, 0.0), |p| self.interval((p, false)));
-            alg1(p, &self.mid_step(self.nodes.mv(id)), self.table.limits.dy).unwrap_or(p)
+            alg1(p, &self.mid_step(id, self.nodes.mv(id)), self.table.limits.dy).unwrap_or(p)
         } else {
             self.nodes.sq(id).to_iv()
         }
@@ -66,7 +67,7 @@ impl SpeedChain for SearchChain<'_> {
     fn step(&self, (id, mid): (u32, bool)) -> Step {
         let mv = self.nodes.mv(id);
         if mid {
-            return self.mid_step(mv);
+            return self.mid_step(id, mv);
         }
         if mv == START_MOVE {
             return Step {
@@ -77,7 +78,10 @@ impl SpeedChain for SearchChain<'_> {
         }
         let h = State::from_id(id, self.lat).heading;
         let s_m = step_len_cells(h) * self.lat.cell_m;
-        Step { kind: StepKind::Straight, s_m, lim: self.table.limits.straight }
+        let lim = self.table.limits;
+        let dl = MOVES[mv as usize].1;
+        let lim = if dl == 0 { lim.straight } else { lim.straight_after_pitch(dl, h & 1) };
+        Step { kind: StepKind::Straight, s_m, lim }
     }
 
     fn pred(&self, (id, mid): (u32, bool)) -> Option<(u32, bool)> {

@@ -51,12 +51,11 @@ impl<Q: OpenList> Run<'_, Q> {
         let w_down = down.map_or(0, |p| self.nodes.hot_word(p.id));
         let line = self.nodes.block_words(block);
         let from = (hex, s.lev);
-        let pitch_sq = || iv.meet(t.lim_p).and_then(|it| t.straight(it, par));
         if let Some(p) = down {
-            self.try_move(c, p, w_down, from, pitch_sq);
+            self.try_move(c, p, w_down, from, || t.pitch_straight(iv, 8, par));
         }
         if let Some(p) = up {
-            self.try_move(c, p, w_up, from, pitch_sq);
+            self.try_move(c, p, w_up, from, || t.pitch_straight(iv, 7, par));
         }
         // Bit j of `rel`: the Straight along heading h + j − 3 is legal. The turns by
         // +3..=+1, −1..=−3 steps of 30° (bits 6..=4, 2..=0) are taken from the top down.

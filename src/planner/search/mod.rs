@@ -191,7 +191,7 @@ fn replay_intervals(c: &Ctx, states: &[State], moves: &[u8]) -> Vec<Interval> {
                 .and_then(|lim| iv.meet(lim))
                 .and_then(|it| t.straight(it, par))
         } else if dl != 0 {
-            iv.meet(t.lim_p).and_then(|it| t.straight(it, par))
+            t.pitch_straight(iv, mv, par)
         } else {
             t.straight(iv, par)
         };
@@ -213,7 +213,7 @@ fn labels_cannot_bind(q: &LegQuery) -> bool {
     let lim = &q.table.limits;
     q.start_iv.lo == 0.0
         && lim.straight.lo == 0.0
-        && lim.pitch.lo == 0.0
+        && lim.pitch.iter().flatten().all(|p| p.lo == 0.0)
         && lim.turn.iter().flatten().all(|t| t.lo == 0.0)
         && q.target.is_none_or(|t| t.lo == 0.0)
 }
