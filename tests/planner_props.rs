@@ -4,8 +4,8 @@ use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::planner::config::{Heuristic, PlannerConfig, SpeedAlgorithm, VehicleMode};
 use hexpilot::planner::hex::{HEADINGS, Hex, is_diagonal, step_len_cells, turned};
 use hexpilot::planner::internals::{
-    GoalHeuristic, Interval, Lattice, LegQuery, Limits, MoveTable, Searcher, State, Step, StepKind,
-    Window, check_profile, exact_chain, faithful_chain, plan_on_lattice,
+    GoalHeuristic, Interval, Lattice, LegQuery, LevelGrid, Limits, MoveTable, Searcher, State,
+    Step, StepKind, Window, check_profile, exact_chain, faithful_chain, plan_on_lattice,
 };
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
 use hexpilot::planner::{Dynamics, Maneuver, Plan, PlanError, StartState, Waypoint};
@@ -184,6 +184,16 @@ fn check_legal(p: &Problem, plan: &Plan) -> Result<(), String> {
     Ok(())
 }
 
+/// The speed limit of a Pitch by `dl` levels along heading `h`: CTOL climbs at Straight speeds;
+/// a VTOL's vertical rate `level · v / s` over the next Straight stays within HEX_VZ_UP/DN.
+fn pitch_limit(c: &PlannerConfig, dl: i32, h: usize) -> f64 {
+    if c.mode == VehicleMode::Ctol {
+        return c.straight_max_mps;
+    }
+    let vz = if dl > 0 { c.climb_max_mps } else { c.descent_max_mps };
+    (vz * step_len_cells(h) * c.cell_m / c.level_m).min(c.pitch_max_mps).min(c.straight_max_mps)
+}
+
 /// The speed profile is feasible against limits computed independently from the config.
 fn check_speeds(p: &Problem, plan: &Plan) -> Result<(), String> {
     let c = &p.cfg;
@@ -213,9 +223,12 @@ fn check_speeds(p: &Problem, plan: &Plan) -> Result<(), String> {
                 (v - u).abs() > tol || v > lim + tol
             }
             Maneuver::Pitch => {
-                let lim =
-                    if c.mode == VehicleMode::Ctol { c.straight_max_mps } else { c.pitch_max_mps };
-                (v - u).abs() > tol || v > lim + tol
+                let lim = pitch_limit(c, b.level - a.level, b.heading);
+                let after = plan.points.get(i + 2).map_or(0.0, |n| n.speed_mps);
+                // A VTOL flies the level change along the next Straight: within the climb or
+                // descent rate at both of its ends.
+                let vtol_after = c.mode == VehicleMode::Vtol && after > lim + tol;
+                (v - u).abs() > tol || v > lim + tol || vtol_after
             }
             _ => true,
         };
@@ -448,4 +461,48 @@ fn faithful_alg2_over_clamps_when_the_straight_limit_binds() {
     }
     eprintln!("binding straight limit: {infeasible} of {total} faithful profiles infeasible");
     assert!(infeasible > 0);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Level placement: altitudes that share a spacing in [HEX_LEVEL_M/2, HEX_LEVEL_M] from
+    /// the lowest are all levels; any altitudes get a grid no worse than any other spacing in
+    /// that range anchored there; the levels lie between floor and ceiling.
+    #[test]
+    fn waypoint_altitudes_are_levels(
+        level_dm in 20i64..=150,
+        base_dm in 50i64..=400,
+        ks in proptest::collection::vec(0i64..=12, 1..8),
+        noise in proptest::collection::vec(-20i64..=20, 1..8),
+        exact in any::<bool>(),
+    ) {
+        let cfg = PlannerConfig {
+            level_m: level_dm as f64 / 10.0,
+            alt_min_m: 5.0,
+            alt_max_m: 150.0,
+            ..PlannerConfig::default()
+        };
+        let step_dm = (level_dm + 1) / 2 + (base_dm % ((level_dm + 2) / 2));
+        let alts: Vec<f64> = ks
+            .iter()
+            .zip(noise.iter().chain(std::iter::repeat(&0)))
+            .map(|(&k, &n)| (base_dm + k * step_dm + if exact { 0 } else { n }) as f64 / 10.0)
+            .collect();
+        let g = LevelGrid::choose(&cfg, alts[0], &alts);
+        prop_assert!(g.step_m <= cfg.level_m + 1e-9 && g.step_m >= cfg.level_m / 2.0 - 0.1);
+        let worst = |g: &LevelGrid| {
+            alts.iter().map(|&a| (g.alt_m(g.nearest(a)) - a).abs()).fold(0.0, f64::max)
+        };
+        if exact && step_dm <= level_dm {
+            prop_assert!(worst(&g) < 1e-6, "{alts:?} not all levels of {g:?}");
+        }
+        for s in (level_dm / 2).max(1)..=level_dm {
+            let other = LevelGrid { base_m: g.base_m, step_m: s as f64 / 10.0 };
+            prop_assert!(worst(&g) <= worst(&other) + 1e-6, "{g:?} worse than {other:?}");
+        }
+        let (lo, hi) = g.range(&cfg);
+        prop_assert!(g.alt_m(lo) >= cfg.alt_min_m - 1e-6 && g.alt_m(hi) <= cfg.alt_max_m + 1e-6);
+        prop_assert!(g.alt_m(lo - 1) < cfg.alt_min_m && g.alt_m(hi + 1) > cfg.alt_max_m);
+    }
 }
