@@ -28,7 +28,8 @@ use std::time::Instant;
 const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
 
 fn cfg_a() -> PlannerConfig {
-    PlannerConfig { alt_min_m: 30.0, alt_max_m: 135.0, ..PlannerConfig::default() }
+    // Pinned to 15 m levels: 256×256×8 as in docs/benchmarks.md, whatever HEX_LEVEL_M says.
+    PlannerConfig { level_m: 15.0, alt_min_m: 30.0, alt_max_m: 135.0, ..PlannerConfig::default() }
 }
 
 /// Scenario (a): lattice and 20 queries.
@@ -257,8 +258,10 @@ fn summary_b() {
         ),
         Err(e) => println!("(b) failed: {e}"),
     }
-    // Break-down: window + rasterisation, then the legs.
-    let cfg = PlannerConfig::default();
+    // Break-down: window + rasterisation, then the legs, on the fixed grid of 15 m levels from
+    // 30 m (the figures before per-plan level placement; `plan_mission` above searches only
+    // the levels the mission spans).
+    let cfg = PlannerConfig { level_m: 15.0, alt_min_m: 30.0, ..PlannerConfig::default() };
     let (lmin, lmax) = cfg.level_range();
     let t0 = Instant::now();
     let mut pts = vec![(start.north_m, start.east_m)];
