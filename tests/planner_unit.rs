@@ -251,6 +251,6 @@ fn config_default_matches_params_toml_and_lookup_overrides() {
         assert_ne!(changed, PlannerConfig::default(), "{name} is not read");
         names.push(name);
     }
-    assert_eq!(names.len(), 19);
+    assert_eq!(names.len(), 21);
     assert_eq!(PlannerConfig::from_lookup(&|_| None), PlannerConfig::default());
 }

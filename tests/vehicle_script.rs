@@ -126,13 +126,20 @@ fn items_change_speed_and_return() {
     assert_eq!((last.maneuver, last.alt_rel_m), (Maneuver::Land, 0.0));
     assert!(last.ned_m[0].abs() < 1e-6 && last.ned_m[1].abs() < 1e-6, "lands at home");
     assert!(plan.points.windows(2).all(|w| w[1].t_s >= w[0].t_s), "time runs forward");
-    // A takeoff below the flight levels climbs to its altitude, then on to the lowest level
+    // A takeoff at 10 m is flown as written (the levels fit the mission's altitudes); one
+    // below the safety floor HEX_ALT_MIN_M climbs to its altitude, then on to the lowest level
     // before the first leg, as the vehicle does.
     let mut low = items;
     low[0].z = 10.0;
     let route = home_route(&cfg, &HOME, &low, &Fence::default()).expect("route");
     let (plan, _) = route_plan(&route, &frame, cfg.planner.vz_mps).expect("plan");
     assert_eq!((plan.points[1].maneuver, plan.points[1].alt_rel_m), (Maneuver::Takeoff, 10.0));
+    assert_ne!(plan.points[2].maneuver, Maneuver::Pitch, "no climb to a level above 10 m");
     let lowest = cfg.min_level_alt_m();
+    assert!(lowest < 10.0, "the floor {lowest} m is below the mission");
+    low[0].z = (lowest / 2.0) as f32;
+    let route = home_route(&cfg, &HOME, &low, &Fence::default()).expect("route");
+    let (plan, _) = route_plan(&route, &frame, cfg.planner.vz_mps).expect("plan");
+    assert_eq!(plan.points[1].maneuver, Maneuver::Takeoff);
     assert_eq!((plan.points[2].maneuver, plan.points[2].alt_rel_m), (Maneuver::Pitch, lowest));
 }

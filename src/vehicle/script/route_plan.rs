@@ -37,6 +37,9 @@ pub fn route_plan(
             dynamics: first.plan.dynamics,
             cell_m: first.plan.cell_m,
             level_m: first.plan.level_m,
+            // Each travel places its own levels; points carry their altitude, and the level
+            // indices of the merged plan are those of the first travel's grid.
+            level_base_m: first.plan.level_base_m,
         },
         ends: Vec::new(),
         t_s: 0.0,
