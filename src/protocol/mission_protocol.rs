@@ -129,7 +129,7 @@ pub(super) struct Download {
     pub(super) partner: MavId,
     pub(super) kind: MissionKind,
     pub(super) served: Vec<bool>,
-    pub(super) last_heard: SimTime,
+    pub(super) last_heard: Stamp,
 }
 
 /// A complete change handed to the owner, waiting for its verdict (the ACK goes out then).
@@ -169,13 +169,35 @@ pub struct MissionService {
     pub(super) max_items: u16,
     pub(super) transfer: Transfer,
     pub(super) completed: Option<Completed>,
+    /// The runtime's wall clock, if it gives one.
+    pub(super) wall: Option<SimTime>,
+}
+
+/// A moment on both clocks: simulated time and the runtime's monotonic wall clock (as µs
+/// since start). A protocol timeout fires only when its duration has passed on both, so a
+/// fast `--speedup` or a loaded machine never cancels a transfer before a client could have
+/// answered in wall time; with the wall clock equal to the simulated one (tests) it is plain
+/// simulated time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Stamp {
+    /// Simulated time.
+    pub sim: SimTime,
+    /// Wall time since the runtime started, µs.
+    pub wall: SimTime,
+}
+
+impl Stamp {
+    /// Whether `d` has passed since `since` on both clocks.
+    pub fn passed(self, since: Stamp, d: SimDuration) -> bool {
+        self.sim >= since.sim + d && self.wall >= since.wall + d
+    }
 }
 
 impl MissionService {
     /// A service for the vehicle `own` (its autopilot component) storing at most `max_items`
     /// items per list.
     pub fn new(own: MavId, max_items: u16) -> Self {
-        MissionService { own, max_items, transfer: Transfer::Idle, completed: None }
+        MissionService { own, max_items, transfer: Transfer::Idle, completed: None, wall: None }
     }
 
     /// Whether a mission message addressed to (`ts`, `tc`) is for this vehicle: the system
@@ -183,6 +205,21 @@ impl MissionService {
     pub fn is_for_us(&self, ts: u8, tc: u8) -> bool {
         ts == self.own.system_id
             && (tc == self.own.component_id || tc == 0 || tc == COMP_ID_MISSIONPLANNER)
+    }
+
+    /// Tells the service the runtime's monotonic wall clock (µs since start). Until it is
+    /// called the wall clock is taken to be the simulated one (tests, `fly`).
+    pub fn set_wall(&mut self, wall: SimTime) {
+        self.wall = Some(wall);
+    }
+
+    fn stamp(&self, now: SimTime) -> Stamp {
+        Stamp { sim: now, wall: self.wall.unwrap_or(now) }
+    }
+
+    /// The peer of the transfer in progress, if any.
+    pub fn partner(&self) -> Option<MavId> {
+        self.transfer.partner()
     }
 
     /// Whether a transfer (upload or download) is in progress.
@@ -201,6 +238,7 @@ impl MissionService {
         store: &MissionStore,
     ) -> MissionOutput {
         let mut out = MissionOutput::default();
+        let now = self.stamp(now);
         self.expire(now, &mut out);
         let targets = (msg.target_system_id(), msg.target_component_id());
         let (Some(ts), Some(tc)) = targets else { return out };
@@ -283,9 +321,10 @@ impl MissionService {
     /// [`PROTOCOL_TIMEOUT`]). Call at or after [`MissionService::next_deadline`].
     pub fn poll(&mut self, now: SimTime) -> MissionOutput {
         let mut out = MissionOutput::default();
+        let now = self.stamp(now);
         self.expire(now, &mut out);
         if let Transfer::Upload(u) = &mut self.transfer
-            && now >= u.last_request_at + RETRY_TIMEOUT
+            && now.passed(u.last_request_at, RETRY_TIMEOUT)
         {
             u.last_request_at = now;
             out.send(u.partner, u.request());
@@ -298,16 +337,17 @@ impl MissionService {
         match &self.transfer {
             Transfer::Idle | Transfer::Committing(_) => None,
             Transfer::Upload(u) => {
-                Some((u.last_request_at + RETRY_TIMEOUT).min(u.last_heard + PROTOCOL_TIMEOUT))
+                let retry = u.last_request_at.sim + RETRY_TIMEOUT;
+                Some(retry.min(u.last_heard.sim + PROTOCOL_TIMEOUT))
             }
-            Transfer::Download(d) => Some(d.last_heard + PROTOCOL_TIMEOUT),
+            Transfer::Download(d) => Some(d.last_heard.sim + PROTOCOL_TIMEOUT),
         }
     }
 
     /// Abandons a transfer whose peer has been silent for [`PROTOCOL_TIMEOUT`].
-    fn expire(&mut self, now: SimTime, out: &mut MissionOutput) {
+    fn expire(&mut self, now: Stamp, out: &mut MissionOutput) {
         match &self.transfer {
-            Transfer::Upload(u) if now >= u.last_heard + PROTOCOL_TIMEOUT => {
+            Transfer::Upload(u) if now.passed(u.last_heard, PROTOCOL_TIMEOUT) => {
                 let why = format!("Upload timed out at item {}; resend it", u.next_seq());
                 out.refuse(
                     u.partner,
@@ -317,7 +357,7 @@ impl MissionService {
                 );
                 self.transfer = Transfer::Idle;
             }
-            Transfer::Download(d) if now >= d.last_heard + PROTOCOL_TIMEOUT => {
+            Transfer::Download(d) if now.passed(d.last_heard, PROTOCOL_TIMEOUT) => {
                 self.transfer = Transfer::Idle;
             }
             _ => {}
@@ -352,7 +392,7 @@ impl MissionService {
 
     fn on_request_list(
         &mut self,
-        now: SimTime,
+        now: Stamp,
         from: MavId,
         t: MavMissionType,
         store: &MissionStore,
@@ -382,7 +422,7 @@ impl MissionService {
     #[allow(clippy::too_many_arguments)]
     fn on_request(
         &mut self,
-        now: SimTime,
+        now: Stamp,
         from: MavId,
         seq: u16,
         t: MavMissionType,

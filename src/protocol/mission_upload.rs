@@ -4,11 +4,12 @@
 //! are atomic: items collect here and reach the owner only as a complete, valid list.
 
 use super::MavId;
-use super::mission_protocol::{MissionChange, MissionOutput, MissionService, Refusal, Transfer};
+use super::mission_protocol::{
+    MissionChange, MissionOutput, MissionService, Refusal, Stamp, Transfer,
+};
 use super::mission_wire::{ack, kind_of, request, wire_type};
 use crate::mission::item::{MissionItem, MissionKind};
 use crate::mission::validate::{Field, validate_list};
-use crate::time::SimTime;
 use mavlink::dialects::common::{MISSION_COUNT_DATA, MavMessage, MavMissionResult, MavMissionType};
 
 /// An upload in progress.
@@ -25,9 +26,9 @@ pub(super) struct Upload {
     /// Request with MISSION_REQUEST_INT (true) or legacy MISSION_REQUEST (false).
     pub(super) int_mode: bool,
     /// When the outstanding request was last sent.
-    pub(super) last_request_at: SimTime,
+    pub(super) last_request_at: Stamp,
     /// When the partner was last heard.
-    pub(super) last_heard: SimTime,
+    pub(super) last_heard: Stamp,
 }
 
 impl Upload {
@@ -89,7 +90,7 @@ impl MissionService {
     /// oversize lists.
     pub(super) fn on_count(
         &mut self,
-        now: SimTime,
+        now: Stamp,
         from: MavId,
         d: &MISSION_COUNT_DATA,
         out: &mut MissionOutput,
@@ -140,7 +141,7 @@ impl MissionService {
     /// MISSION_ITEM_INT (`int_mode` true) or legacy MISSION_ITEM.
     pub(super) fn on_item(
         &mut self,
-        now: SimTime,
+        now: Stamp,
         from: MavId,
         (seq, t, item): Received,
         int_mode: bool,
@@ -202,7 +203,7 @@ impl MissionService {
     /// of a download.
     pub(super) fn on_ack(
         &mut self,
-        now: SimTime,
+        now: Stamp,
         from: MavId,
         result: MavMissionResult,
         out: &mut MissionOutput,

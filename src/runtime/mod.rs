@@ -3,6 +3,7 @@
 //! peer tables, and the tlog recorder. The only code that reads the wall clock or owns sockets
 //! (with `cli` and `main.rs`).
 pub mod clock;
+pub mod planner_worker;
 pub mod runner;
 pub mod tlog;
 pub mod udp;

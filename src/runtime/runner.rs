@@ -5,10 +5,14 @@
 use super::clock::Pacing;
 use super::tlog::TlogWriter;
 use super::udp::UdpLink;
+use super::planner_worker::PlanWorker;
+
 use crate::protocol::codec::{DecodeStats, Decoded, Encoder, decode_datagram};
+use crate::telemetry::outbox::Class;
 use crate::time::{SimDuration, SimTime};
 use crate::world::World;
 use crate::world::outbound::{Dest, LinkId, Outbound, Payload};
+use mavlink::dialects::common::MavMessage;
 use std::fs::File;
 use std::future::Future;
 use std::io::BufWriter;
@@ -51,6 +55,9 @@ pub struct Runner {
     tlog: Option<TlogWriter<BufWriter<File>>>,
     stats: DecodeStats,
     state_dir: Option<PathBuf>,
+    planner: PlanWorker,
+    /// When the loop started (the wall clock the protocol timeouts also wait for).
+    start: Instant,
 }
 
 impl Runner {
@@ -62,7 +69,11 @@ impl Runner {
         tlog: Option<TlogWriter<BufWriter<File>>>,
     ) -> Self {
         let encoders = links.iter().map(|_| Encoder::new(world.own())).collect();
+        let mut world = world;
+        world.set_deferred_planning(true);
         Self {
+            planner: PlanWorker::new(),
+            start: Instant::now(),
             world,
             links,
             encoders,
@@ -73,8 +84,20 @@ impl Runner {
         }
     }
 
-    /// Persist changed parameters and missions in `dir`.
+    /// Persist changed parameters and missions in `dir`; removes the temporary files an
+    /// earlier process left there when it died mid-write.
     pub fn with_state_dir(mut self, dir: PathBuf) -> Self {
+        match crate::persist::clean_stale_temp_files(&dir) {
+            Ok(removed) => {
+                for p in removed {
+                    tracing::info!("removed stale temporary file {}", p.display());
+                }
+            }
+            Err(e) => tracing::warn!(
+                "cleaning stale temporary files in {} failed: {e}; remove *.tmp there by hand",
+                dir.display()
+            ),
+        }
         self.state_dir = Some(dir);
         self
     }
@@ -108,21 +131,32 @@ impl Runner {
         }
         drop(tx);
         tokio::pin!(shutdown);
-        let start = Instant::now();
+        self.start = Instant::now();
+        let start = self.start;
         let mut out = Vec::new();
+        let Some(mut plans) = self.planner.take_news() else { return self.stats_now() };
         loop {
             let now = self.sim_now(start);
+            self.world.set_wall_clock(self.wall_now());
             self.world.advance(now, &mut out);
-            self.flush(&mut out).await;
+            self.flush(&mut out);
+            self.planner.start_next(&mut self.world);
             let wake = self.next_wake(start, now);
             tokio::select! {
                 r = rx.recv() => match r {
                     Some(d) => {
+                        self.world.set_wall_clock(self.wall_now());
                         self.on_datagram(d, self.sim_now(start), &mut out);
                         self.persist();
                     }
                     None => break,
                 },
+                Some(news) = plans.recv() => {
+                    if let Some((id, result)) = self.planner.on_news(news) {
+                        let now = self.sim_now(start);
+                        self.world.plan_finished(id, result, now, &mut out);
+                    }
+                }
                 () = tokio::time::sleep_until(wake) => {}
                 () = &mut shutdown => break,
             }
@@ -132,7 +166,16 @@ impl Runner {
         {
             tracing::warn!("tlog flush failed: {e}");
         }
+        self.stats_now()
+    }
+
+    fn stats_now(&self) -> RunStats {
         RunStats { decode: self.stats, sim_end: self.world.now() }
+    }
+
+    /// Wall time since the loop started, as µs on the simulated-time scale.
+    fn wall_now(&self) -> SimTime {
+        SimTime(u64::try_from(self.start.elapsed().as_micros()).unwrap_or(u64::MAX))
     }
 
     fn sim_now(&self, start: Instant) -> SimTime {
@@ -152,33 +195,51 @@ impl Runner {
         {
             tracing::warn!("tlog write failed: {e}");
         }
+        let wall = std::time::Instant::now();
         for decoded in decode_datagram(&d.bytes, &mut self.stats) {
-            let from = match &decoded {
-                Decoded::Message { from, .. } | Decoded::UnknownCommand { from, .. } => *from,
+            let (from, heartbeat) = match &decoded {
+                Decoded::Message { from, msg } => {
+                    (*from, matches!(**msg, MavMessage::HEARTBEAT(_)))
+                }
+                Decoded::UnknownCommand { from, .. } => (*from, false),
             };
-            if let Some(link) = self.links.get_mut(usize::from(d.link)) {
-                link.heard(d.addr, from);
-            }
-            self.world.handle(LinkId(d.link), decoded, now, out);
+            let pinned = self
+                .world
+                .transfer_peer()
+                .filter(|(l, _)| *l == LinkId(d.link))
+                .map(|(_, p)| p);
+            let peer = match self.links.get_mut(usize::from(d.link)) {
+                Some(link) => link.heard(d.addr, from, heartbeat, wall, pinned),
+                None => continue,
+            };
+            self.world.handle_from(LinkId(d.link), peer, decoded, now, out);
         }
         tracing::debug!(stats = ?self.stats, "datagram from {}", d.addr);
     }
 
-    async fn flush(&mut self, out: &mut Vec<Outbound>) {
+    /// Sends what the world returned; never waits (a busy socket queues, bounded).
+    fn flush(&mut self, out: &mut Vec<Outbound>) {
+        for l in &mut self.links {
+            l.drain();
+        }
         for o in out.drain(..) {
+            let class = class_of(&o);
             match o.dest {
                 Dest::AllLinks => {
                     for i in 0..self.links.len() {
-                        self.send(i, &o.payload, None).await;
+                        self.send(i, &o.payload, class, Target::All);
                     }
                 }
-                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, None).await,
-                Dest::Peer(l, id) => self.send(usize::from(l.0), &o.payload, Some(id)).await,
+                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, class, Target::All),
+                Dest::Peer(l, id) => self.send(usize::from(l.0), &o.payload, class, Target::Id(id)),
+                Dest::Reply(l, peer, id) => {
+                    self.send(usize::from(l.0), &o.payload, class, Target::Peer(peer, id));
+                }
             }
         }
     }
 
-    async fn send(&mut self, link: usize, payload: &Payload, to: Option<crate::protocol::MavId>) {
+    fn send(&mut self, link: usize, payload: &Payload, class: Class, to: Target) {
         let (Some(enc), Some(l)) = (self.encoders.get_mut(link), self.links.get_mut(link)) else {
             return;
         };
@@ -194,9 +255,28 @@ impl Runner {
             tracing::warn!("tlog write failed: {e}");
         }
         match to {
-            Some(id) => l.send_to_id(&frame, id).await,
-            None => l.send_all(&frame).await,
+            Target::All => l.send_all(&frame, class),
+            Target::Id(id) => l.send_to_id(&frame, id, class),
+            Target::Peer(peer, id) => l.send_to_peer(&frame, peer, id, class),
         }
+    }
+}
+
+/// Where on a link a datagram goes.
+#[derive(Debug, Clone, Copy)]
+enum Target {
+    All,
+    Id(crate::protocol::MavId),
+    Peer(crate::world::outbound::PeerRef, crate::protocol::MavId),
+}
+
+/// Streams are telemetry (dropped first when a socket backs up); HEARTBEAT and everything
+/// else (replies, STATUSTEXT, MISSION_CURRENT) are never dropped to make room.
+fn class_of(o: &Outbound) -> Class {
+    match (&o.payload, o.dest) {
+        (Payload::Msg(MavMessage::HEARTBEAT(_)), _) => Class::Heartbeat,
+        (_, Dest::Link(_)) => Class::Telemetry,
+        _ => Class::Reply,
     }
 }
 

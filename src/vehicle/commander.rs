@@ -85,7 +85,8 @@ impl Vehicle {
     /// Why the mode's flight cannot start (the mode stays as it was).
     pub fn set_mode(&mut self, mode: FlightMode, missions: &MissionStore, now: SimTime) -> Outcome {
         let mut events = Vec::new();
-        if mode == self.mode && (mode != FlightMode::Mission || !self.script.is_empty()) {
+        let planned = !self.script.is_empty() || self.pending_plan().is_some();
+        if mode == self.mode && (mode != FlightMode::Mission || planned) {
             return Ok(events);
         }
         if self.armed

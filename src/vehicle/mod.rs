@@ -13,6 +13,7 @@ pub mod commander;
 pub mod config;
 pub mod helicopter;
 pub mod modes;
+pub mod planning;
 pub mod script;
 pub mod snapshot;
 pub mod state;
@@ -98,6 +99,8 @@ pub struct Vehicle {
     battery: Battery,
     /// Largest path cross-track error seen, m.
     max_cross_track_m: f64,
+    /// Plans handed out and waited for (deferred planning).
+    planning: planning::Planning,
 }
 
 impl Vehicle {
@@ -124,6 +127,7 @@ impl Vehicle {
             speed_override_mps: None,
             battery: Battery::full(),
             max_cross_track_m: 0.0,
+            planning: planning::Planning::default(),
         }
     }
 

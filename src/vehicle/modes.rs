@@ -3,7 +3,7 @@
 //! starts); Hold hovers; Return climbs to RTL_RETURN_ALT, flies home around the fence, lands
 //! and disarms; Land lands in place and disarms on touchdown.
 
-use super::script::builder::{BuildContext, Builder, mission_script};
+use super::script::builder::{BuildContext, Builder};
 use super::script::ops::{Op, OpEvent};
 use super::{FlightMode, MissionState, Severity, Vehicle, VehicleEvent};
 use crate::mission::item::MissionKind;
@@ -42,16 +42,8 @@ impl Vehicle {
         }
         let home_alt_m = self.home().alt_amsl_m;
         let steps = expand(items, from, home_alt_m).map_err(|e| e.to_string())?;
-        let ops = mission_script(
-            self.build_ctx(missions),
-            &steps,
-            self.pos_ned_m(),
-            self.heli.on_ground(),
-            self.cruise_mps(),
-        )?;
-        self.mission_state = MissionState::Active;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.mission_request(missions.fence(), steps);
+        self.plan_and_fly(req, now, events)
     }
 
     /// Climbs to `alt_rel_m` above home over the current position, then holds.
@@ -78,11 +70,8 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
-        b.return_home(None)?;
-        let ops = b.finish()?;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.return_request(missions.fence());
+        self.plan_and_fly(req, now, events)
     }
 
     /// Lands in place and disarms.
@@ -106,11 +95,8 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
-        b.goal(target_ned_m, self.cfg.acceptance_m, None, None);
-        let ops = b.finish()?;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.goto_request(missions.fence(), target_ned_m);
+        self.plan_and_fly(req, now, events)
     }
 
     /// Reacts to what the script reported.

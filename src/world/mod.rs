@@ -6,6 +6,7 @@
 
 pub mod commands;
 pub mod outbound;
+pub mod planning;
 pub mod upload_check;
 
 use crate::geo::GeoPoint;
@@ -29,7 +30,7 @@ use crate::vehicle::{LOGIC_TICK, Severity, Vehicle, VehicleEvent};
 #[expect(deprecated, reason = "PING is still sent by MAVSDK")]
 use mavlink::dialects::common::PING_DATA;
 use mavlink::dialects::common::{MavMessage, MavSeverity};
-use outbound::{Dest, LinkId, Outbound, Payload};
+use outbound::{Dest, LinkId, Outbound, Payload, PeerRef};
 
 /// How a world is set up.
 #[derive(Debug, Clone)]
@@ -68,6 +69,12 @@ pub struct World {
     mission_svc: MissionService,
     /// The link the current mission transfer runs on (for retries).
     mission_link: LinkId,
+    /// The source address of the current mission transfer's partner (retries go there).
+    mission_peer: PeerRef,
+    /// The source of the message being handled.
+    handling_peer: PeerRef,
+    /// Commands waiting for a plan (deferred planning).
+    plan_waits: planning::PlanWaits,
     /// The id of the last chunked STATUSTEXT.
     statustext_id: u16,
 }
@@ -88,6 +95,9 @@ impl World {
             mission_svc: MissionService::new(cfg.own, max_items),
             missions: cfg.missions,
             mission_link: LinkId(0),
+            mission_peer: PeerRef::UNKNOWN,
+            handling_peer: PeerRef::UNKNOWN,
+            plan_waits: planning::PlanWaits::default(),
             statustext_id: 0,
         }
     }
@@ -127,7 +137,7 @@ impl World {
         self.vehicle.now()
     }
 
-    /// Handles one decoded message that arrived on `link` at `now`.
+    /// Handles one decoded message that arrived on `link` at `now` from an unknown address.
     pub fn handle(
         &mut self,
         link: LinkId,
@@ -135,6 +145,45 @@ impl World {
         now: SimTime,
         out: &mut Vec<Outbound>,
     ) {
+        self.handle_from(link, PeerRef::UNKNOWN, decoded, now, out);
+    }
+
+    /// Handles one decoded message that arrived on `link` at `now` from the address the
+    /// runtime calls `peer`: replies to its sender go back to that address.
+    pub fn handle_from(
+        &mut self,
+        link: LinkId,
+        peer: PeerRef,
+        decoded: Decoded,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) {
+        let start = out.len();
+        let plan_before = self.vehicle.pending_plan();
+        let from = match &decoded {
+            Decoded::Message { from, .. } | Decoded::UnknownCommand { from, .. } => *from,
+        };
+        self.handling_peer = peer;
+        self.dispatch(link, decoded, now, out);
+        self.hold_acks_for_plan(plan_before, start, now, out);
+        planning::reply_to_source(out, start, link, from, peer);
+        planning::charge_replies(&mut self.links, out, start, now);
+    }
+
+    /// The runtime's monotonic wall clock, µs since it started (as a `SimTime`): protocol
+    /// timeouts fire only once their duration has passed on it as well as in simulated time.
+    /// Never called in tests and `fly`, where the wall clock is the simulated one.
+    pub fn set_wall_clock(&mut self, wall: SimTime) {
+        self.mission_svc.set_wall(wall);
+    }
+
+    /// The link and source address of the mission transfer in progress (the runtime never
+    /// forgets that address while it lasts).
+    pub fn transfer_peer(&self) -> Option<(LinkId, PeerRef)> {
+        self.mission_svc.busy().then_some((self.mission_link, self.mission_peer))
+    }
+
+    fn dispatch(&mut self, link: LinkId, decoded: Decoded, now: SimTime, out: &mut Vec<Outbound>) {
         match decoded {
             Decoded::Message { from, msg } => self.handle_message(link, from, &msg, now, out),
             Decoded::UnknownCommand { from, req } => {
@@ -240,6 +289,7 @@ impl World {
     ) {
         if !self.mission_svc.busy() {
             self.mission_link = link;
+            self.mission_peer = self.handling_peer;
         }
         let r = self.mission_svc.handle(now, from, msg, &self.missions);
         self.apply_mission_output(r, now, out);
@@ -312,9 +362,15 @@ impl World {
             self.emit_telemetry(t, out);
         }
         if self.mission_svc.next_deadline().is_some_and(|d| d <= now) {
+            let start = out.len();
             let r = self.mission_svc.poll(now);
             self.apply_mission_output(r, now, out);
+            if let Some(partner) = self.mission_svc.partner() {
+                let (link, peer) = (self.mission_link, self.mission_peer);
+                planning::reply_to_source(out, start, link, partner, peer);
+            }
         }
+        self.plan_progress(now, out);
     }
 
     /// Sends the streams due at `t` on each link.
@@ -367,7 +423,11 @@ impl World {
             let ticks = due.saturating_since(ticked).as_micros().div_ceil(tick).max(1);
             ticked + SimDuration(ticks * tick)
         });
-        telemetry.into_iter().chain(self.mission_svc.next_deadline()).min()
+        telemetry
+            .into_iter()
+            .chain(self.mission_svc.next_deadline())
+            .chain(self.plan_deadline())
+            .min()
     }
 
     /// Queues the services' notices as STATUSTEXT to every link.

@@ -17,6 +17,25 @@ pub enum Dest {
     /// The address the given MAVLink identity was last heard from on this link (falls back
     /// to the whole link if it has not been heard).
     Peer(LinkId, MavId),
+    /// The source address of a request (the runtime's handle for it), on this link, for the
+    /// given identity: replies go back where the request came from, whatever was heard
+    /// since. The runtime falls back to [`Dest::Peer`] if it no longer knows the handle.
+    Reply(LinkId, PeerRef, MavId),
+}
+
+/// An opaque handle for the source address of a datagram, assigned by the runtime (the core
+/// never sees addresses). [`PeerRef::UNKNOWN`] means "no address known" (tests, `fly`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Default)]
+pub struct PeerRef(pub u64);
+
+impl PeerRef {
+    /// No known source address.
+    pub const UNKNOWN: PeerRef = PeerRef(0);
+
+    /// Replies to a request from `(link, id)` heard at this handle.
+    pub fn reply(self, link: LinkId, id: MavId) -> Dest {
+        if self == PeerRef::UNKNOWN { Dest::Peer(link, id) } else { Dest::Reply(link, self, id) }
+    }
 }
 
 /// The payload of an outbound message.

@@ -1,0 +1,235 @@
+//! Planning as a request: everything a script build needs, owned ([`PlanRequest`]), so that
+//! a plan can run away from the event loop and come back later.
+//!
+//! By default the vehicle runs a request at once, inside the call that needed it (the same
+//! result as building the script inline; `hexpilot fly` and the Rust tests work that way). With
+//! [`Vehicle::set_deferred_planning`] it instead keeps the request as pending: it hovers where
+//! it is (or stays on the ground, armed, not taking off), hands the request out through
+//! [`Vehicle::take_plan_request`], and flies the script when [`Vehicle::plan_finished`] brings
+//! the result. A result for anything but the newest request, or one that arrives after the
+//! vehicle moved on (disarmed, or left the mode the plan was for), is dropped.
+
+use super::script::builder::{BuildContext, Builder, mission_script};
+use super::script::ops::Op;
+use super::{FlightMode, MissionState, Outcome, Refusal, Severity, Vehicle, VehicleEvent};
+use crate::geo::LocalFrame;
+use crate::mission::fence::Fence;
+use crate::mission::nav::NavStep;
+use crate::time::SimTime;
+use crate::vehicle::config::VehicleConfig;
+use nalgebra::Vector3;
+
+/// What a plan is for (what happens to its script).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PlanPurpose {
+    /// The stored mission, from its current item.
+    Mission,
+    /// Return to launch.
+    Return,
+    /// A goto, then hold.
+    Goto,
+}
+
+impl PlanPurpose {
+    /// The mode the vehicle must still be in for the result to be flown.
+    fn mode(self) -> FlightMode {
+        match self {
+            PlanPurpose::Mission => FlightMode::Mission,
+            PlanPurpose::Return => FlightMode::Return,
+            PlanPurpose::Goto => FlightMode::Hold,
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Job {
+    Mission { steps: Vec<NavStep>, on_ground: bool },
+    Return,
+    Goto { target_ned_m: Vector3<f64> },
+}
+
+/// One script build with all its inputs, owned (it can be sent to another thread).
+#[derive(Debug, Clone)]
+pub struct PlanRequest {
+    cfg: VehicleConfig,
+    frame: LocalFrame,
+    fence: Fence,
+    /// Where the script starts, NED m from home.
+    pos_ned_m: Vector3<f64>,
+    /// Cruise speed, m/s.
+    speed_mps: f64,
+    job: Job,
+}
+
+/// A finished build: the ops to fly, or a readable planning failure.
+pub type PlanResult = Result<Vec<Op>, String>;
+
+impl PlanRequest {
+    /// What the plan is for.
+    pub fn purpose(&self) -> PlanPurpose {
+        match self.job {
+            Job::Mission { .. } => PlanPurpose::Mission,
+            Job::Return => PlanPurpose::Return,
+            Job::Goto { .. } => PlanPurpose::Goto,
+        }
+    }
+
+    /// Builds the script (the planner's work; bounded by HEX_EXP_MAX per leg).
+    ///
+    /// # Errors
+    /// A readable planning failure naming the item, leg or zone.
+    pub fn run(&self) -> PlanResult {
+        let ctx = BuildContext { cfg: &self.cfg, frame: &self.frame, fence: &self.fence };
+        match &self.job {
+            Job::Mission { steps, on_ground } => {
+                mission_script(ctx, steps, self.pos_ned_m, *on_ground, self.speed_mps)
+            }
+            Job::Return => {
+                let mut b = Builder::new(ctx, self.pos_ned_m, self.speed_mps);
+                b.return_home(None)?;
+                b.finish()
+            }
+            Job::Goto { target_ned_m } => {
+                let mut b = Builder::new(ctx, self.pos_ned_m, self.speed_mps);
+                b.goal(*target_ned_m, self.cfg.acceptance_m, None, None);
+                b.finish()
+            }
+        }
+    }
+}
+
+/// The plan the vehicle waits for (deferred planning only).
+#[derive(Debug, Clone)]
+pub(super) struct PendingPlan {
+    id: u64,
+    purpose: PlanPurpose,
+    /// Whether the vehicle was on the ground when it asked (an arming that waits).
+    on_ground: bool,
+    /// Not yet handed out.
+    request: Option<PlanRequest>,
+}
+
+/// Deferred-planning state of the vehicle.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Planning {
+    deferred: bool,
+    last_id: u64,
+    pending: Option<PendingPlan>,
+}
+
+impl Vehicle {
+    /// Whether plans are handed out (true) or run inline at once (false, the default).
+    pub fn set_deferred_planning(&mut self, deferred: bool) {
+        self.planning.deferred = deferred;
+    }
+
+    /// The id of the plan the vehicle waits for, if any.
+    pub fn pending_plan(&self) -> Option<u64> {
+        self.planning.pending.as_ref().map(|p| p.id)
+    }
+
+    /// The pending request, once: whoever takes it runs it and calls [`Self::plan_finished`].
+    pub fn take_plan_request(&mut self) -> Option<(u64, PlanRequest)> {
+        let p = self.planning.pending.as_mut()?;
+        p.request.take().map(|r| (p.id, r))
+    }
+
+    /// A request for the current state (inputs copied from the vehicle).
+    fn plan_request(&self, fence: &Fence, job: Job) -> PlanRequest {
+        PlanRequest {
+            cfg: self.cfg.clone(),
+            frame: self.frame,
+            fence: fence.clone(),
+            pos_ned_m: self.pos_ned_m(),
+            speed_mps: self.speed_override_mps.unwrap_or(self.cfg.cruise_mps),
+            job,
+        }
+    }
+
+    /// The stored mission's steps as a request.
+    pub(super) fn mission_request(&self, fence: &Fence, steps: Vec<NavStep>) -> PlanRequest {
+        let on_ground = self.heli.on_ground();
+        self.plan_request(fence, Job::Mission { steps, on_ground })
+    }
+
+    /// A return to launch as a request.
+    pub(super) fn return_request(&self, fence: &Fence) -> PlanRequest {
+        self.plan_request(fence, Job::Return)
+    }
+
+    /// A goto as a request.
+    pub(super) fn goto_request(&self, fence: &Fence, target_ned_m: Vector3<f64>) -> PlanRequest {
+        self.plan_request(fence, Job::Goto { target_ned_m })
+    }
+
+    /// Runs `req` now and flies its script (inline), or keeps it pending and holds (deferred).
+    ///
+    /// # Errors
+    /// Inline only: the planning failure (nothing changed).
+    pub(super) fn plan_and_fly(
+        &mut self,
+        req: PlanRequest,
+        now: SimTime,
+        events: &mut Vec<VehicleEvent>,
+    ) -> Result<(), String> {
+        if !self.planning.deferred {
+            let ops = req.run()?;
+            self.fly_plan(req.purpose(), ops, now, events);
+            return Ok(());
+        }
+        self.hold_here();
+        self.planning.last_id += 1;
+        let id = self.planning.last_id;
+        let purpose = req.purpose();
+        let on_ground = self.heli.on_ground();
+        self.planning.pending = Some(PendingPlan { id, purpose, on_ground, request: Some(req) });
+        let what = match purpose {
+            PlanPurpose::Mission => "mission",
+            PlanPurpose::Return => "return",
+            PlanPurpose::Goto => "goto",
+        };
+        let doing = if on_ground { "waiting on the ground" } else { "holding" };
+        events.push(VehicleEvent::Said(Severity::Info, format!("Planning {what}; {doing}")));
+        Ok(())
+    }
+
+    fn fly_plan(
+        &mut self,
+        purpose: PlanPurpose,
+        ops: Vec<Op>,
+        now: SimTime,
+        events: &mut Vec<VehicleEvent>,
+    ) {
+        if purpose == PlanPurpose::Mission {
+            self.mission_state = MissionState::Active;
+        }
+        self.run_script(ops, now, events);
+    }
+
+    /// The result of plan `id`: flown if it is the plan the vehicle waits for and the vehicle
+    /// is still armed in the mode it was for; `None` if dropped (stale or unknown). A failure
+    /// holds (in the air) or disarms (an arming that waited on the ground), and is the
+    /// refusal.
+    pub fn plan_finished(&mut self, id: u64, result: PlanResult, now: SimTime) -> Option<Outcome> {
+        let p = self.planning.pending.take_if(|p| p.id == id)?;
+        if !self.armed || self.mode != p.purpose.mode() {
+            return None;
+        }
+        let mut events = Vec::new();
+        match result {
+            Ok(ops) => {
+                self.fly_plan(p.purpose, ops, now, &mut events);
+                Some(Ok(events))
+            }
+            Err(reason) if p.on_ground && self.heli.on_ground() => {
+                self.set_disarmed();
+                Some(Err(Refusal(format!("Planning failed, disarmed: {reason}"))))
+            }
+            Err(reason) => {
+                self.hold_here();
+                self.mode = FlightMode::Hold;
+                Some(Err(Refusal(format!("Planning failed, holding: {reason}"))))
+            }
+        }
+    }
+}
