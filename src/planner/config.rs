@@ -144,7 +144,7 @@ impl PlannerConfig {
             vz_mps: f("HEX_VZ", d.vz_mps, 0.1, 20.0),
             ctol_min_mps: f("HEX_CTOL_VMIN", d.ctol_min_mps, 0.0, 100.0),
             ctol_rmin_m: f("HEX_CTOL_RMIN", d.ctol_rmin_m, 0.0, 5000.0),
-            max_expansions: f("HEX_EXP_MAX", f64::from(d.max_expansions), 1.0, 2.0e9) as u32,
+            max_expansions: f("HEX_EXP_MAX", f64::from(d.max_expansions), 1.0, 1.0e7) as u32,
         }
     }
 

@@ -3,9 +3,9 @@
 //! what the world returns. Between deadlines it sleeps (no busy loop).
 
 use super::clock::Pacing;
+use super::planner_worker::PlanWorker;
 use super::tlog::TlogWriter;
 use super::udp::UdpLink;
-use super::planner_worker::PlanWorker;
 
 use crate::protocol::codec::{DecodeStats, Decoded, Encoder, decode_datagram};
 use crate::telemetry::outbox::Class;
@@ -203,11 +203,8 @@ impl Runner {
                 }
                 Decoded::UnknownCommand { from, .. } => (*from, false),
             };
-            let pinned = self
-                .world
-                .transfer_peer()
-                .filter(|(l, _)| *l == LinkId(d.link))
-                .map(|(_, p)| p);
+            let pinned =
+                self.world.transfer_peer().filter(|(l, _)| *l == LinkId(d.link)).map(|(_, p)| p);
             let peer = match self.links.get_mut(usize::from(d.link)) {
                 Some(link) => link.heard(d.addr, from, heartbeat, wall, pinned),
                 None => continue,

@@ -23,7 +23,7 @@ impl Vehicle {
     /// The failed check or why the mode's flight cannot start.
     pub fn arm(&mut self, force: bool, missions: &MissionStore, now: SimTime) -> Outcome {
         let mut events = Vec::new();
-        if self.armed {
+        if self.armed || self.arming_after_plan() {
             return Ok(events);
         }
         if !force
@@ -45,6 +45,9 @@ impl Vehicle {
         if let Err(reason) = started {
             self.set_disarmed();
             return Err(Refusal(format!("Arming denied: {reason}")));
+        }
+        if self.arm_when_planned() {
+            return Ok(events);
         }
         events.push(VehicleEvent::Said(Severity::Info, "Armed".into()));
         Ok(events)

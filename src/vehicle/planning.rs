@@ -4,7 +4,7 @@
 //! By default the vehicle runs a request at once, inside the call that needed it (the same
 //! result as building the script inline; `hexpilot fly` and the Rust tests work that way). With
 //! [`Vehicle::set_deferred_planning`] it instead keeps the request as pending: it hovers where
-//! it is (or stays on the ground, armed, not taking off), hands the request out through
+//! it is (an arming that needs a plan stays disarmed on the ground until the plan is in), hands the request out through
 //! [`Vehicle::take_plan_request`], and flies the script when [`Vehicle::plan_finished`] brings
 //! the result. A result for anything but the newest request, or one that arrives after the
 //! vehicle moved on (disarmed, or left the mode the plan was for), is dropped.
@@ -103,8 +103,8 @@ impl PlanRequest {
 pub(super) struct PendingPlan {
     id: u64,
     purpose: PlanPurpose,
-    /// Whether the vehicle was on the ground when it asked (an arming that waits).
-    on_ground: bool,
+    /// An arming that waits for the plan: the vehicle stays disarmed until it is in.
+    arming: bool,
     /// Not yet handed out.
     request: Option<PlanRequest>,
 }
@@ -182,7 +182,8 @@ impl Vehicle {
         let id = self.planning.last_id;
         let purpose = req.purpose();
         let on_ground = self.heli.on_ground();
-        self.planning.pending = Some(PendingPlan { id, purpose, on_ground, request: Some(req) });
+        let p = PendingPlan { id, purpose, arming: false, request: Some(req) };
+        self.planning.pending = Some(p);
         let what = match purpose {
             PlanPurpose::Mission => "mission",
             PlanPurpose::Return => "return",
@@ -191,6 +192,20 @@ impl Vehicle {
         let doing = if on_ground { "waiting on the ground" } else { "holding" };
         events.push(VehicleEvent::Said(Severity::Info, format!("Planning {what}; {doing}")));
         Ok(())
+    }
+
+    /// Called by `arm` once the mode's flight is asked for: if it waits for a plan, the
+    /// vehicle disarms again and arms when the plan is in (true).
+    pub(super) fn arm_when_planned(&mut self) -> bool {
+        let Some(p) = self.planning.pending.as_mut() else { return false };
+        p.arming = true;
+        self.armed = false;
+        true
+    }
+
+    /// Whether an arming waits for its plan (a repeated arm request changes nothing).
+    pub(super) fn arming_after_plan(&self) -> bool {
+        self.planning.pending.as_ref().is_some_and(|p| p.arming)
     }
 
     fn fly_plan(
@@ -207,24 +222,27 @@ impl Vehicle {
     }
 
     /// The result of plan `id`: flown if it is the plan the vehicle waits for and the vehicle
-    /// is still armed in the mode it was for; `None` if dropped (stale or unknown). A failure
-    /// holds (in the air) or disarms (an arming that waited on the ground), and is the
-    /// refusal.
+    /// is still in the mode it was for (and armed, or for an arming that waits: still
+    /// disarmed, then it arms); `None` if dropped (stale or unknown). A failure holds in the
+    /// air (or leaves a waiting arming disarmed) and is the refusal.
     pub fn plan_finished(&mut self, id: u64, result: PlanResult, now: SimTime) -> Option<Outcome> {
         let p = self.planning.pending.take_if(|p| p.id == id)?;
-        if !self.armed || self.mode != p.purpose.mode() {
+        if self.armed == p.arming || self.mode != p.purpose.mode() {
             return None;
         }
         let mut events = Vec::new();
         match result {
+            Ok(ops) if p.arming => {
+                self.armed = true;
+                events.push(VehicleEvent::Said(Severity::Info, "Armed".into()));
+                self.fly_plan(p.purpose, ops, now, &mut events);
+                Some(Ok(events))
+            }
             Ok(ops) => {
                 self.fly_plan(p.purpose, ops, now, &mut events);
                 Some(Ok(events))
             }
-            Err(reason) if p.on_ground && self.heli.on_ground() => {
-                self.set_disarmed();
-                Some(Err(Refusal(format!("Planning failed, disarmed: {reason}"))))
-            }
+            Err(reason) if p.arming => Some(Err(Refusal(format!("Arming denied: {reason}")))),
             Err(reason) => {
                 self.hold_here();
                 self.mode = FlightMode::Hold;

@@ -165,8 +165,8 @@ impl World {
         };
         self.handling_peer = peer;
         self.dispatch(link, decoded, now, out);
-        self.hold_acks_for_plan(plan_before, start, now, out);
         planning::reply_to_source(out, start, link, from, peer);
+        self.hold_acks_for_plan(plan_before, start, now, out);
         planning::charge_replies(&mut self.links, out, start, now);
     }
 

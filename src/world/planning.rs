@@ -90,9 +90,10 @@ impl World {
             let super::outbound::Payload::Msg(MavMessage::COMMAND_ACK(ack)) = &mut o.payload else {
                 continue;
             };
-            let waits = self.plan_waits.waiters.iter().any(|w| {
-                w.ack.command == ack.command && w.ack.target_system == ack.target_system
-            });
+            let waits =
+                self.plan_waits.waiters.iter().any(|w| {
+                    w.ack.command == ack.command && w.ack.target_system == ack.target_system
+                });
             if ack.result != MavResult::MAV_RESULT_ACCEPTED || !(new || waits) {
                 continue;
             }
