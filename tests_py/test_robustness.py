@@ -143,6 +143,7 @@ def test_a_long_plan_keeps_heartbeats_on_both_links(vehicle_factory):
                          lambda m: m.command == arm and m.result != mavlink.MAV_RESULT_IN_PROGRESS,
                          what="final arm ACK")
         planning_s = time.monotonic() - t0
+        print(f"planning took {planning_s:.1f} s; final ACK {final.result}")
         for w in watches:
             w.stop()
     finally:

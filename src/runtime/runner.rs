@@ -195,7 +195,7 @@ impl Runner {
         {
             tracing::warn!("tlog write failed: {e}");
         }
-        let wall = std::time::Instant::now();
+        let wall = Instant::now().into_std();
         for decoded in decode_datagram(&d.bytes, &mut self.stats) {
             let (from, heartbeat) = match &decoded {
                 Decoded::Message { from, msg } => {
