@@ -257,3 +257,31 @@ fn a_stale_plan_result_is_dropped() {
     w.plan_finished(id + 10, Ok(Vec::new()), now, &mut out);
     assert!(acks(&out).is_empty());
 }
+
+#[test]
+fn a_mode_change_that_plans_is_answered_once_when_the_plan_is_in() {
+    let mut w = world_with_mission();
+    w.set_deferred_planning(true);
+    let reply = Dest::Reply(LINK, PeerRef(1), GCS);
+    // Armed in Hold on the ground: nothing to plan, answered at once.
+    assert_eq!(
+        acks(&send_from(&mut w, PeerRef(1), arm_cmd())),
+        vec![(reply, MavResult::MAV_RESULT_ACCEPTED)]
+    );
+    // Mission needs a plan: no ACK yet (MAVSDK's mode change takes the first ACK as final),
+    // none for a retry either, and none repeated while it plans.
+    assert!(acks(&send_from(&mut w, PeerRef(1), mode_cmd(4.0))).is_empty());
+    assert!(acks(&send_from(&mut w, PeerRef(1), mode_cmd(4.0))).is_empty());
+    let (id, req) = w.take_plan_request().expect("a plan request");
+    let mut out = Vec::new();
+    for _ in 0..10 {
+        let next = w.now() + SimDuration::from_millis(100);
+        w.advance(next, &mut out);
+    }
+    assert!(acks(&out).is_empty(), "{:?}", acks(&out));
+    let mut out = Vec::new();
+    let now = w.now();
+    w.plan_finished(id, req.run(), now, &mut out);
+    assert_eq!(acks(&out), vec![(reply, MavResult::MAV_RESULT_ACCEPTED)]);
+    assert_eq!(w.snapshot().mission_state(), MissionState::Active);
+}

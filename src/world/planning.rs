@@ -1,10 +1,12 @@
 //! Planning while connected: with deferred planning the vehicle hands its plan requests out
 //! ([`World::take_plan_request`]) and the runtime runs them on a worker, so links, heartbeats
-//! and streams keep their rates. The command that started the plan is answered PX4's way:
-//! COMMAND_ACK `MAV_RESULT_IN_PROGRESS` at once and again every [`PROGRESS_EVERY`] while the
-//! plan runs (MAVSDK restarts its timeout on each), then the final result when
+//! and streams keep their rates. The command that started the plan gets its final result when
 //! [`World::plan_finished`] brings it (ACCEPTED; DENIED with a STATUSTEXT if planning failed;
-//! FAILED if the result was dropped because the vehicle moved on).
+//! FAILED if the result was dropped because the vehicle moved on). Before that, an arm command
+//! is answered PX4's way, COMMAND_ACK `MAV_RESULT_IN_PROGRESS` at once and again every
+//! [`PROGRESS_EVERY`] (MAVSDK's Action waits through it for the final ACK); every other command
+//! (mode changes, MISSION_START, DO_REPOSITION, ...) gets no ACK until the final one, because
+//! MAVSDK's mode-change path treats an IN_PROGRESS as its answer and breaks on the second.
 
 use super::World;
 use super::outbound::{Dest, LinkId, Outbound, PeerRef};
@@ -12,7 +14,7 @@ use crate::protocol::MavId;
 use crate::time::{SimDuration, SimTime};
 use crate::vehicle::Severity;
 use crate::vehicle::planning::{PlanRequest, PlanResult};
-use mavlink::dialects::common::{COMMAND_ACK_DATA, MavMessage, MavResult};
+use mavlink::dialects::common::{COMMAND_ACK_DATA, MavCmd, MavMessage, MavResult};
 
 /// How often IN_PROGRESS is repeated while a plan runs, simulated time.
 pub const PROGRESS_EVERY: SimDuration = SimDuration::from_millis(500);
@@ -23,6 +25,8 @@ struct Waiter {
     plan: u64,
     dest: Dest,
     ack: COMMAND_ACK_DATA,
+    /// Answered IN_PROGRESS while it waits (arming only).
+    progress: bool,
 }
 
 /// Commands waiting for plans.
@@ -86,7 +90,8 @@ impl World {
         let mut superseded = Vec::new();
         self.answer_waiters(|w| w.plan != plan, MavResult::MAV_RESULT_FAILED, &mut superseded);
         let new = plan_before != Some(plan);
-        for o in out.iter_mut().skip(start) {
+        let mut held = Vec::new();
+        for (i, o) in out.iter_mut().enumerate().skip(start) {
             let super::outbound::Payload::Msg(MavMessage::COMMAND_ACK(ack)) = &mut o.payload else {
                 continue;
             };
@@ -97,10 +102,19 @@ impl World {
             if ack.result != MavResult::MAV_RESULT_ACCEPTED || !(new || waits) {
                 continue;
             }
-            ack.result = MavResult::MAV_RESULT_IN_PROGRESS;
-            if !waits && self.plan_waits.waiters.len() < MAX_WAITERS {
-                self.plan_waits.waiters.push(Waiter { plan, dest: o.dest, ack: ack.clone() });
+            let progress = ack.command == MavCmd::MAV_CMD_COMPONENT_ARM_DISARM;
+            if progress {
+                ack.result = MavResult::MAV_RESULT_IN_PROGRESS;
+            } else {
+                held.push(i);
             }
+            if !waits && self.plan_waits.waiters.len() < MAX_WAITERS {
+                let w = Waiter { plan, dest: o.dest, ack: ack.clone(), progress };
+                self.plan_waits.waiters.push(w);
+            }
+        }
+        for i in held.into_iter().rev() {
+            out.remove(i);
         }
         if !self.plan_waits.waiters.is_empty() && self.plan_waits.next_progress.is_none() {
             self.plan_waits.next_progress = Some(now + PROGRESS_EVERY);
@@ -118,7 +132,7 @@ impl World {
             self.plan_waits.next_progress = None;
             return;
         }
-        for w in &self.plan_waits.waiters {
+        for w in self.plan_waits.waiters.iter().filter(|w| w.progress) {
             out.push(Outbound::msg(w.dest, MavMessage::COMMAND_ACK(w.ack.clone())));
         }
         self.plan_waits.next_progress = Some(now.max(due) + PROGRESS_EVERY);
