@@ -57,12 +57,15 @@ class AutopilotTester:
         return self.rec
 
     def command(self, command: int, params=(), what: str = ""):
-        """COMMAND_LONG to the vehicle and its COMMAND_ACK, which must be ACCEPTED (the failure
-        shows the ACK and every STATUSTEXT so far)."""
+        """COMMAND_LONG to the vehicle and its final COMMAND_ACK (IN_PROGRESS, sent while the
+        vehicle plans, is skipped), which must be ACCEPTED (the failure shows the ACK and every
+        STATUSTEXT so far)."""
         rec = self._recorder()
         command_long(self.conn, self.vehicle.sysid, command, params)
         what = what or f"command {command}"
-        ack = rec.wait_for("COMMAND_ACK", ACK_TIMEOUT_S, lambda m: m.command == command,
+        ack = rec.wait_for("COMMAND_ACK", ACK_TIMEOUT_S,
+                           lambda m: m.command == command
+                           and m.result != mavlink.MAV_RESULT_IN_PROGRESS,
                            f"{what} ack")
         if ack.result != mavlink.MAV_RESULT_ACCEPTED:
             rec.run_for(self.vehicle.wall_s(0.5, slack_s=0.1))  # the STATUSTEXT with the reason
