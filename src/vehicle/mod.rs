@@ -13,6 +13,7 @@ pub mod commander;
 pub mod config;
 pub mod helicopter;
 pub mod modes;
+pub mod planning;
 pub mod script;
 pub mod snapshot;
 pub mod state;
@@ -101,6 +102,8 @@ pub struct Vehicle {
     /// Settings set while flying that apply at the next disarm on the ground (airframe,
     /// physics, gains).
     pending_cfg: Option<VehicleConfig>,
+    /// Plans handed out and waited for (deferred planning).
+    planning: planning::Planning,
 }
 
 impl Vehicle {
@@ -128,6 +131,7 @@ impl Vehicle {
             battery: Battery::full(),
             max_cross_track_m: 0.0,
             pending_cfg: None,
+            planning: planning::Planning::default(),
         }
     }
 

@@ -3,7 +3,7 @@
 //! starts); Hold hovers; Return climbs to RTL_RETURN_ALT, flies home around the fence, lands
 //! and disarms; Land lands in place and disarms on touchdown.
 
-use super::script::builder::{compile, mission_script};
+use super::script::builder::compile;
 use super::script::ops::{Op, OpEvent};
 use super::script::route::{BuildContext, RouteBuilder, Travel};
 use super::{FlightMode, MissionState, Severity, Vehicle, VehicleEvent};
@@ -54,16 +54,8 @@ impl Vehicle {
         }
         let home_alt_m = self.home().alt_amsl_m;
         let steps = steps(items, from, home_alt_m).map_err(|e| e.to_string())?;
-        let ops = mission_script(
-            self.build_ctx(missions),
-            &steps,
-            self.pos_ned_m(),
-            self.heli.on_ground(),
-            self.cruise_mps(),
-        )?;
-        self.mission_state = MissionState::Active;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.mission_request(missions.fence(), steps);
+        self.plan_and_fly(req, now, events)
     }
 
     /// Climbs to `alt_rel_m` above home over the current position, then holds.
@@ -91,11 +83,8 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = self.route_builder(missions);
-        b.return_home(None).map_err(|e| e.to_string())?;
-        let ops = compile(b.finish().map_err(|e| e.to_string())?)?;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.return_request(missions.fence());
+        self.plan_and_fly(req, now, events)
     }
 
     /// Lands in place and disarms.
@@ -119,11 +108,8 @@ impl Vehicle {
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Result<(), String> {
-        let mut b = self.route_builder(missions);
-        b.goal(target_ned_m, self.cfg.acceptance_m, None, None);
-        let ops = compile(b.finish().map_err(|e| e.to_string())?)?;
-        self.run_script(ops, now, events);
-        Ok(())
+        let req = self.goto_request(missions.fence(), target_ned_m);
+        self.plan_and_fly(req, now, events)
     }
 
     /// Reacts to what the script reported.

@@ -9,7 +9,7 @@
 //! and [`World::signing_snapshot`] return.
 
 use super::World;
-use super::outbound::LinkId;
+use super::outbound::{LinkId, PeerRef};
 use crate::protocol::MavId;
 use crate::protocol::codec::{DecodeStats, Decoded, RawFrame, SignWith, decode_frame};
 use crate::protocol::signing::{
@@ -77,6 +77,29 @@ pub enum FrameOutcome {
     Dropped(DropCause),
     /// Passed the gate but the dialect could not parse it (counted in [`DecodeStats`]).
     Unparsable,
+}
+
+/// A frame after the signing gate.
+#[derive(Debug)]
+pub enum Gated {
+    /// Passed and decoded; `authenticated` when signed with the current key and fresh.
+    Pass {
+        /// The message.
+        decoded: Decoded,
+        /// Signed with the vehicle's key.
+        authenticated: bool,
+    },
+    /// Dropped before any service saw it.
+    Dropped(DropCause),
+    /// Passed the gate but the dialect could not parse it (counted in [`DecodeStats`]).
+    Unparsable,
+}
+
+/// The sender of a decoded frame.
+pub fn sender_of(decoded: &Decoded) -> MavId {
+    match decoded {
+        Decoded::Message { from, .. } | Decoded::UnknownCommand { from, .. } => *from,
+    }
 }
 
 /// A key change the runtime must persist.
@@ -213,8 +236,9 @@ impl World {
         })
     }
 
-    /// Gates, decodes and handles one frame received on `link` (see the module doc). `wall`
-    /// is the wall clock as a signing timestamp, `now` simulated time.
+    /// Gates, decodes and handles one frame received on `link` from an address the runtime
+    /// has not named (see the module doc). `wall` is the wall clock as a signing timestamp,
+    /// `now` simulated time.
     pub fn receive_frame(
         &mut self,
         link: LinkId,
@@ -224,10 +248,31 @@ impl World {
         stats: &mut DecodeStats,
         out: &mut Vec<super::Outbound>,
     ) -> FrameOutcome {
+        match self.gate_frame(link, frame, wall, stats) {
+            Gated::Pass { decoded, authenticated } => {
+                let from = sender_of(&decoded);
+                self.handle_gated(link, PeerRef::UNKNOWN, decoded, authenticated, now, out);
+                FrameOutcome::Handled { from, authenticated }
+            }
+            Gated::Dropped(cause) => FrameOutcome::Dropped(cause),
+            Gated::Unparsable => FrameOutcome::Unparsable,
+        }
+    }
+
+    /// The signing gate and the sender-id check for one frame received on `link`, then the
+    /// decode: nothing has been handled yet (the runtime learns the sender first, so that only
+    /// frames that pass make their sender a peer).
+    pub fn gate_frame(
+        &mut self,
+        link: LinkId,
+        frame: &RawFrame,
+        wall: SignTimestamp,
+        stats: &mut DecodeStats,
+    ) -> Gated {
         let sender = frame.system_id();
         if sender == 0 || sender == u32::from(self.own.system_id) {
             self.signing.counts.sender_id += 1;
-            return FrameOutcome::Dropped(DropCause::SenderId(sender));
+            return Gated::Dropped(DropCause::SenderId(sender));
         }
         let policy = self.link_policy(link);
         let authenticated = match (policy, self.signing.state.as_mut()) {
@@ -236,27 +281,37 @@ impl World {
                 Verdict::Drop { reason, .. } => {
                     let i = DropReason::ALL.iter().position(|r| *r == reason).unwrap_or(0);
                     self.signing.counts.signing[i] += 1;
-                    return FrameOutcome::Dropped(DropCause::Signing(reason));
+                    return Gated::Dropped(DropCause::Signing(reason));
                 }
             },
             _ => false,
         };
         self.signing.counts.authenticated += u64::from(authenticated);
-        let Some(decoded) = decode_frame(frame, stats) else {
-            return FrameOutcome::Unparsable;
-        };
-        let from = match &decoded {
-            Decoded::Message { from, .. } | Decoded::UnknownCommand { from, .. } => *from,
-        };
+        match decode_frame(frame, stats) {
+            Some(decoded) => Gated::Pass { decoded, authenticated },
+            None => Gated::Unparsable,
+        }
+    }
+
+    /// Handles a frame that passed [`World::gate_frame`], from the address the runtime calls
+    /// `peer` (replies go back there).
+    pub fn handle_gated(
+        &mut self,
+        link: LinkId,
+        peer: PeerRef,
+        decoded: Decoded,
+        authenticated: bool,
+        now: crate::time::SimTime,
+        out: &mut Vec<super::Outbound>,
+    ) {
         match decoded {
             Decoded::Message { msg, .. } if matches!(*msg, MavMessage::SETUP_SIGNING(_)) => {
                 if let MavMessage::SETUP_SIGNING(d) = *msg {
                     self.handle_setup_signing(link, &d, authenticated, out);
                 }
             }
-            d => self.handle(link, d, now, out),
+            d => self.handle_from(link, peer, d, now, out),
         }
-        FrameOutcome::Handled { from, authenticated }
     }
 
     /// SETUP_SIGNING: accepted when signed with the current key (an all-zero key disables
