@@ -4,6 +4,8 @@
 use super::run::DEFAULT_PARAMS;
 use anyhow::{Context, Result, anyhow};
 use clap::Args;
+use hexpilot::mission::feasibility::Limits;
+use hexpilot::mission_file::MissionFile;
 use hexpilot::params::ParamStore;
 use hexpilot::planner::zones::{ShapeNe, ZoneNe};
 use hexpilot::smoothing::geometry::circle_polygon;
@@ -33,6 +35,30 @@ pub fn params_from(file: &Path) -> Result<ParamStore> {
         p.load_params_file(file).map_err(|e| anyhow!("{e}"))?;
     }
     Ok(p)
+}
+
+/// Reads a mission file for `plan`, `smooth` and `fly` alike: parsed, then checked as an
+/// upload of its lists would be (same refusals, same words), with the parameters in `lookup`.
+/// A file without a home altitude is read with home at 0 m AMSL, and says so on stderr.
+///
+/// # Errors
+/// The file's problem, as one line naming the file.
+pub fn load_mission(path: &Path, lookup: &dyn Fn(&str) -> Option<f64>) -> Result<MissionFile> {
+    let limits = Limits::from_lookup(lookup);
+    let file =
+        MissionFile::load_checked(path, &limits).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+    note_home_alt(path, &file);
+    Ok(file)
+}
+
+/// Says on stderr when the file gave no home altitude (read as 0 m AMSL).
+pub fn note_home_alt(path: &Path, file: &MissionFile) {
+    if !file.home_alt_given {
+        eprintln!(
+            "{}: plannedHomePosition has no altitude (null); home is taken at 0 m AMSL, so frame-0 (AMSL) altitudes count from sea level",
+            path.display()
+        );
+    }
 }
 
 /// Zone outlines as closed (north, east) polylines for SVGs.

@@ -113,7 +113,7 @@ pub fn fly(args: FlyArgs) -> Result<()> {
         },
     };
     let params = params_from(&args.params)?;
-    let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
+    let file = super::files::load_mission(&args.file, &|n| params.get_f64(n))?;
     let world = world_for(&file, params)?;
     let mut run = FlyRun::new(world, &file, &args)?;
     run.start()?;

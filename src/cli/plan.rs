@@ -8,6 +8,7 @@ use super::json::plan::plan_json;
 use super::svg::plan::plan_svg;
 use anyhow::anyhow;
 use hexpilot::geo::LocalFrame;
+use hexpilot::mission::feasibility::Limits;
 use hexpilot::mission_file::{MissionFile, MissionFileError};
 use hexpilot::planner::config::PlannerConfig;
 use hexpilot::planner::zones::ZoneNe;
@@ -64,7 +65,8 @@ pub fn run_plan(
     out_json: Option<&Path>,
     out_svg: Option<&Path>,
 ) -> Result<(Plan, String), PlanCliError> {
-    let mission = MissionFile::load(input)?;
+    let mission = MissionFile::load_checked(input, &Limits::from_lookup(lookup))?;
+    super::files::note_home_alt(input, &mission);
     let cfg = PlannerConfig::from_lookup(lookup);
     let t0 = std::time::Instant::now();
     let plan = plan_items(&cfg, &mission.home, &mission.items, &mission.fence)?;

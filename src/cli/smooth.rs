@@ -4,7 +4,7 @@
 //! This is the one place of smoothing that reads the wall clock (to report `stats.smooth_ms`)
 //! and writes files; the core (`hexpilot::smoothing::smooth`) does neither.
 
-use super::files::{FileJobArgs, params_from, zone_outlines};
+use super::files::{FileJobArgs, load_mission, params_from, zone_outlines};
 use super::json::traj::{decimate, traj_json};
 use super::svg::traj::svg;
 use anyhow::anyhow;
@@ -12,7 +12,6 @@ use hexpilot::control::Gains;
 use hexpilot::dynamics::Airframe;
 use hexpilot::geo::LocalFrame;
 use hexpilot::guidance::RefPath;
-use hexpilot::mission_file::MissionFile;
 use hexpilot::planner::zones::ZoneNe;
 use hexpilot::planner::{plan_items, route_from_items};
 use hexpilot::smoothing::{SmoothError, SmoothResult, smooth as smooth_path};
@@ -60,7 +59,7 @@ pub enum SmoothCliError {
 pub fn smooth(args: FileJobArgs) -> anyhow::Result<()> {
     let params = params_from(&args.params)?;
     let cfg = VehicleConfig::from_params(&params);
-    let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
+    let file = load_mission(&args.file, &|n| params.get_f64(n))?;
     let fail = |e: &dyn std::fmt::Display| anyhow!("{}: {e}", args.file.display());
     let route = route_from_items(&file.items, &file.home).map_err(|e| fail(&e))?;
     let plan =

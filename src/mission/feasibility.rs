@@ -45,6 +45,18 @@ use thiserror::Error;
 /// Lowest altitude above home a waypoint may ask for, m (below is the ground).
 pub const MIN_ALT_REL_M: f64 = 1.0;
 
+/// Whether `it` is a `QGC WPL` home line uploaded as a mission item (what MAVProxy's
+/// `wp load` sends as item 0, following ArduPilot, which keeps home at seq 0): seq 0, a
+/// NAV_WAYPOINT in frame GLOBAL (AMSL, 0 or 5), marked current, below [`MIN_ALT_REL_M`] above
+/// `home_alt_amsl_m`. Such an item is accepted, not flown, and reported reached at once.
+pub fn is_home_line(it: &MissionItem, home_alt_amsl_m: f64) -> bool {
+    it.seq == 0
+        && it.command == cmd::NAV_WAYPOINT
+        && matches!(it.frame, frame::GLOBAL | frame::GLOBAL_INT)
+        && it.current
+        && it.alt_rel_m(home_alt_amsl_m) < MIN_ALT_REL_M
+}
+
 /// Longest hold, loiter or delay time an item may ask for, s.
 pub const MAX_HOLD_S: f64 = 3600.0;
 
@@ -68,13 +80,18 @@ pub struct Limits {
 impl Limits {
     /// From HEX_LEVEL_M, HEX_ALT_MAX_M, MIS_DIST_1WP and MIS_DIST_WPS (missing = no limit).
     pub fn from_params(p: &ParamStore) -> Self {
-        let level_m = p.get_f64("HEX_LEVEL_M").unwrap_or(15.0);
-        let alt_max = p.get_f64("HEX_ALT_MAX_M").unwrap_or(150.0);
+        Self::from_lookup(&|n| p.get_f64(n))
+    }
+
+    /// As [`Limits::from_params`], from a name → value lookup.
+    pub fn from_lookup(get: &dyn Fn(&str) -> Option<f64>) -> Self {
+        let level_m = get("HEX_LEVEL_M").unwrap_or(15.0);
+        let alt_max = get("HEX_ALT_MAX_M").unwrap_or(150.0);
         let top = if level_m > 0.0 { (alt_max / level_m + 1e-9).floor() * level_m } else { 0.0 };
         Self {
             alt_max_rel_m: top,
-            dist_1wp_m: p.get_f64("MIS_DIST_1WP").unwrap_or(0.0),
-            dist_wps_m: p.get_f64("MIS_DIST_WPS").unwrap_or(0.0),
+            dist_1wp_m: get("MIS_DIST_1WP").unwrap_or(0.0),
+            dist_wps_m: get("MIS_DIST_WPS").unwrap_or(0.0),
         }
     }
 }
@@ -258,6 +275,29 @@ impl Infeasible {
 }
 
 impl Infeasible {
+    /// The mission item the refusal is about (`None` for a fence refusal).
+    pub fn seq(&self) -> Option<u16> {
+        match self {
+            Infeasible::TooLow { seq, .. }
+            | Infeasible::TooHigh { seq, .. }
+            | Infeasible::NullIsland { seq, .. }
+            | Infeasible::FirstTooFar { seq, .. }
+            | Infeasible::LegTooLong { seq, .. }
+            | Infeasible::JumpToItself { seq }
+            | Infeasible::JumpRepeat { seq, .. }
+            | Infeasible::Speed { seq, .. }
+            | Infeasible::HoldTime { seq, .. } => Some(*seq),
+            Infeasible::Expansion(
+                NavError::BadJumpTarget { seq, .. }
+                | NavError::EndlessJump { seq, .. }
+                | NavError::NoPosition { seq, .. },
+            ) => Some(*seq),
+            Infeasible::DegeneratePolygon { .. }
+            | Infeasible::CrossingEdges { .. }
+            | Infeasible::HomeInExclusion { .. } => None,
+        }
+    }
+
     /// A text of at most 50 bytes for a single STATUSTEXT (prefer the `Display` text, sent
     /// chunked).
     pub fn short(&self) -> String {
@@ -331,6 +371,9 @@ fn check_mission(items: &[MissionItem], env: &Env<'_>) -> Result<(), Infeasible>
     check_home(env.fence, env.home)?;
     let mut prev: Option<(u16, f64, f64)> = None;
     for it in items {
+        if is_home_line(it, env.home.alt_amsl_m) && items.len() > 1 {
+            continue;
+        }
         check_item(it, env)?;
         if let Some((lat, lon)) = position(it) {
             check_distance(it.seq, (lat, lon), prev, env)?;

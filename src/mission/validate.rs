@@ -130,6 +130,21 @@ impl ValidationError {
         }
     }
 
+    /// The mission (or fence) item the error is about, if one item is.
+    pub fn seq(&self) -> Option<u16> {
+        match self {
+            ValidationError::Sequence { index, .. } => u16::try_from(*index).ok(),
+            ValidationError::Frame { seq, .. }
+            | ValidationError::WrongList { seq, .. }
+            | ValidationError::Latitude { seq, .. }
+            | ValidationError::Longitude { seq, .. }
+            | ValidationError::Altitude { seq, .. }
+            | ValidationError::JumpTarget { seq, .. } => Some(*seq),
+            ValidationError::Fence(_) => None,
+            ValidationError::Infeasible(e) => e.seq(),
+        }
+    }
+
     /// A one-line text of at most 50 characters for a STATUSTEXT: what failed, the value,
     /// what to do.
     pub fn short(&self) -> String {

@@ -9,13 +9,22 @@
 //! `.waypoints` files follow ArduPilot's convention: **line 0 (the first item after the header)
 //! is the home position**, not a mission item; items from line 1 on become mission items with
 //! `seq` renumbered from 0. Such files carry no fence.
+//!
+//! [`MissionFile::load_checked`] is how `hexpilot plan`, `smooth` and `fly` read a file: after
+//! parsing it runs the checks an upload of the same lists gets
+//! ([`crate::mission::validate::validate_list`] then
+//! [`crate::mission::feasibility::check_feasibility`], fence first, then mission, then
+//! rally), so a file is accepted or refused exactly as a MAVLink upload of its items, with the
+//! same words.
 
 mod plan_json;
 mod wpl;
 
 use crate::geo::GeoPoint;
+use crate::mission::feasibility::{self, Limits};
 use crate::mission::fence::{Fence, FenceError};
-use crate::mission::item::MissionItem;
+use crate::mission::item::{MissionItem, MissionKind};
+use crate::mission::validate::{ValidationError, validate_list};
 use std::path::Path;
 use thiserror::Error;
 
@@ -37,10 +46,26 @@ pub struct MissionFile {
     pub fence_items: Vec<MissionItem>,
     /// The fence parsed from `fence_items`.
     pub fence: Fence,
-    /// Home position (AMSL altitude).
+    /// Rally points (kind Rally, MAV_CMD_NAV_RALLY_POINT, frame 3) from a `.plan`'s
+    /// `rallyPoints`, seq from 0.
+    pub rally_items: Vec<MissionItem>,
+    /// Home position (AMSL altitude; 0 m when the file gave none, see `home_alt_given`).
     pub home: GeoPoint,
+    /// Whether the file gave the home altitude (a `.plan` may carry `null`).
+    pub home_alt_given: bool,
+    /// For each mission item (by seq), where in the file it came from.
+    pub origins: Vec<Origin>,
     /// The format the file was in.
     pub format: MissionFormat,
+}
+
+/// Where a mission item came from in its file.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Origin {
+    /// `.plan`: index in `mission.items`; `.waypoints`: 1-based line number.
+    pub file_index: usize,
+    /// The complex item type (`survey`, `CorridorScan`) if it was stored inside one.
+    pub complex: Option<String>,
 }
 
 /// Why a mission file could not be read.
@@ -73,9 +98,10 @@ pub enum MissionFileError {
         /// What was wrong.
         why: String,
     },
-    /// A complex item (survey, corridor scan, structure scan) which hexpilot does not expand.
+    /// A complex item without the items QGroundControl stores for it (a StructureScan, or a
+    /// Survey / CorridorScan without `TransectStyleComplexItem.Items`).
     #[error(
-        "mission item {index} is a complex item ({kind}); hexpilot reads only simple items: convert it to waypoints in QGroundControl first"
+        "mission.items[{index}] is a {kind} complex item without stored items (TransectStyleComplexItem.Items); hexpilot flies the items QGroundControl stores for a Survey or CorridorScan: open and save the plan in QGroundControl 4.x, or convert the item to waypoints"
     )]
     ComplexItem {
         /// Index in the file's item list.
@@ -107,6 +133,15 @@ pub enum MissionFileError {
     /// The fence in the file is inconsistent.
     #[error("geoFence: {0}")]
     Fence(#[from] FenceError),
+    /// The items would be refused by an upload: the upload's own reason.
+    #[error("{error}{at}")]
+    Refused {
+        /// The upload's reason.
+        error: ValidationError,
+        /// Where the item is in the file when that is not obvious from its seq
+        /// (`" (mission.items[2], a survey)"`), else empty.
+        at: String,
+    },
 }
 
 impl MissionFile {
@@ -118,6 +153,56 @@ impl MissionFile {
         let text = std::fs::read_to_string(path)
             .map_err(|source| MissionFileError::Io { path: path.display().to_string(), source })?;
         MissionFile::parse(&text)
+    }
+
+    /// Reads the file at `path` and checks its lists as an upload would (see the module doc);
+    /// `limits` come from the parameters the vehicle would fly with.
+    ///
+    /// # Errors
+    /// Everything [`MissionFile::load`] refuses, and [`MissionFileError::Refused`] with the
+    /// upload's reason.
+    pub fn load_checked(path: &Path, limits: &Limits) -> Result<MissionFile, MissionFileError> {
+        let file = MissionFile::load(path)?;
+        file.check(limits)?;
+        Ok(file)
+    }
+
+    /// Runs the upload checks on the file's fence, mission and rally lists (in that order, as
+    /// a ground station uploads them), against the file's home.
+    ///
+    /// # Errors
+    /// [`MissionFileError::Refused`] with the first refusal.
+    pub fn check(&self, limits: &Limits) -> Result<(), MissionFileError> {
+        let no_fence = Fence::default();
+        let env = |fence| feasibility::Env { home: self.home, fence, limits: *limits };
+        let lists = [
+            (MissionKind::Fence, &self.fence_items, env(&no_fence)),
+            (MissionKind::Mission, &self.items, env(&self.fence)),
+            (MissionKind::Rally, &self.rally_items, env(&self.fence)),
+        ];
+        for (kind, items, env) in lists {
+            validate_list(kind, items)
+                .and_then(|()| feasibility::check_feasibility(kind, items, &env))
+                .map_err(|error| self.refused(kind, error))?;
+        }
+        Ok(())
+    }
+
+    fn refused(&self, kind: MissionKind, error: ValidationError) -> MissionFileError {
+        let seq = error.seq();
+        let origin = (kind == MissionKind::Mission)
+            .then(|| seq.and_then(|s| self.origins.get(usize::from(s))))
+            .flatten();
+        let at = match (origin, self.format) {
+            (Some(Origin { file_index, complex: Some(kind) }), _) => {
+                format!(" (in mission.items[{file_index}], a {kind})")
+            }
+            (Some(Origin { file_index, complex: None }), MissionFormat::Wpl110) => {
+                format!(" (line {file_index} of the file)")
+            }
+            _ => String::new(),
+        };
+        MissionFileError::Refused { error, at }
     }
 
     /// Parses file content: JSON (starts with `{`) as `.plan`, `QGC WPL 110` as `.waypoints`.

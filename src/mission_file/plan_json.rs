@@ -1,9 +1,17 @@
 //! QGroundControl `.plan` JSON: `mission.items` (SimpleItem: command, frame, `params[7]`,
-//! autoContinue), `mission.plannedHomePosition` `[lat, lon, alt AMSL]`, and `geoFence`
-//! (`polygons[].polygon` `[[lat, lon], ...]` with `inclusion`, `circles[].circle` `{center,
-//! radius}` with `inclusion`). `null` params (QGroundControl's NaN) become NaN.
+//! autoContinue; ComplexItem: the SimpleItems QGroundControl stores in
+//! `TransectStyleComplexItem.Items`, as it uploads them), `mission.plannedHomePosition`
+//! `[lat, lon, alt AMSL]`, `geoFence` (`polygons[].polygon` `[[lat, lon], ...]` with
+//! `inclusion`, `circles[].circle` `{center, radius}` with `inclusion`) and `rallyPoints`
+//! (`points[]` `[lat, lon, alt above home]`).
+//!
+//! `null` (QGroundControl's NaN) stays NaN in params 1–4 and the altitude, so the file gets the
+//! answer an upload of the same item gets (a NaN altitude is refused); a null latitude or
+//! longitude becomes 0 (MISSION_ITEM_INT cannot carry NaN; 0,0 means "here" or is refused). A
+//! null home altitude is reported as [`MissionFile::home_alt_given`] `false` and read as 0 m
+//! AMSL.
 
-use super::{MissionFile, MissionFileError, MissionFormat, check_home, deg_e7};
+use super::{MissionFile, MissionFileError, MissionFormat, Origin, check_home, deg_e7};
 use crate::geo::GeoPoint;
 use crate::mission::fence::Fence;
 use crate::mission::item::{MissionItem, MissionKind, cmd, frame};
@@ -25,46 +33,84 @@ pub(super) fn parse(text: &str) -> Result<MissionFile, MissionFileError> {
         return Err(field_err("fileType", "must be \"Plan\""));
     }
     let mission = root.get("mission").ok_or_else(|| field_err("mission", "missing"))?;
-    let home = parse_home(mission)?;
-    let items = parse_items(mission)?;
+    let (home, home_alt_given) = parse_home(mission)?;
+    let (items, origins) = parse_items(mission)?;
     let fence_items = match root.get("geoFence") {
         Some(g) => parse_fence(g)?,
         None => Vec::new(),
     };
     let fence = Fence::from_items(&fence_items)?;
-    Ok(MissionFile { items, fence_items, fence, home, format: MissionFormat::QgcPlan })
+    let rally_items = match root.get("rallyPoints") {
+        Some(r) => parse_rally(r)?,
+        None => Vec::new(),
+    };
+    Ok(MissionFile {
+        items,
+        fence_items,
+        fence,
+        rally_items,
+        home,
+        home_alt_given,
+        origins,
+        format: MissionFormat::QgcPlan,
+    })
 }
 
-fn parse_home(mission: &Value) -> Result<GeoPoint, MissionFileError> {
+fn parse_home(mission: &Value) -> Result<(GeoPoint, bool), MissionFileError> {
     let h = mission
         .get("plannedHomePosition")
         .and_then(Value::as_array)
         .filter(|a| a.len() >= 3)
         .ok_or_else(|| field_err("mission.plannedHomePosition", "expected [lat, lon, alt]"))?;
-    check_home(GeoPoint { lat_deg: num(&h[0]), lon_deg: num(&h[1]), alt_amsl_m: num(&h[2]) })
+    let given = !h[2].is_null();
+    let alt_amsl_m = if given { num(&h[2]) } else { 0.0 };
+    let home = check_home(GeoPoint { lat_deg: num(&h[0]), lon_deg: num(&h[1]), alt_amsl_m })?;
+    Ok((home, given))
 }
 
-fn parse_items(mission: &Value) -> Result<Vec<MissionItem>, MissionFileError> {
+/// The mission items and, for each, the index of the file item it came from.
+fn parse_items(mission: &Value) -> Result<(Vec<MissionItem>, Vec<Origin>), MissionFileError> {
     let list = mission
         .get("items")
         .and_then(Value::as_array)
         .ok_or_else(|| field_err("mission.items", "expected an array"))?;
     let mut out = Vec::with_capacity(list.len());
+    let mut origins = Vec::with_capacity(list.len());
     for (index, it) in list.iter().enumerate() {
         let kind = it.get("type").and_then(Value::as_str).unwrap_or("SimpleItem");
-        if kind == "ComplexItem" {
-            let kind = it.get("complexItemType").and_then(Value::as_str).unwrap_or("unknown");
-            return Err(MissionFileError::ComplexItem { index, kind: kind.to_string() });
+        let (simple, complex): (Vec<&Value>, Option<String>) = if kind == "ComplexItem" {
+            let (stored, kind) = complex_items(it, index)?;
+            (stored, Some(kind))
+        } else {
+            (vec![it], None)
+        };
+        for (k, s) in simple.into_iter().enumerate() {
+            let seq = u16::try_from(out.len())
+                .map_err(|_| field_err("mission.items", "more than 65535 items"))?;
+            let field = match &complex {
+                Some(_) => format!("mission.items[{index}].TransectStyleComplexItem.Items[{k}]"),
+                None => format!("mission.items[{index}]"),
+            };
+            out.push(simple_item(s, &field, seq)?);
+            origins.push(Origin { file_index: index, complex: complex.clone() });
         }
-        let seq = u16::try_from(out.len())
-            .map_err(|_| field_err("mission.items", "more than 65535 items"))?;
-        out.push(simple_item(it, index, seq)?);
     }
-    Ok(out)
+    Ok((out, origins))
 }
 
-fn simple_item(it: &Value, index: usize, seq: u16) -> Result<MissionItem, MissionFileError> {
-    let name = |f: &str| format!("mission.items[{index}].{f}");
+/// The SimpleItems QGroundControl stored for a Survey or CorridorScan (what it uploads).
+fn complex_items(it: &Value, index: usize) -> Result<(Vec<&Value>, String), MissionFileError> {
+    let kind = it.get("complexItemType").and_then(Value::as_str).unwrap_or("unknown");
+    let transect = it.get("TransectStyleComplexItem");
+    let stored = transect.and_then(|t| t.get("Items").or_else(|| t.get("items")));
+    match stored.and_then(Value::as_array) {
+        Some(list) if !list.is_empty() => Ok((list.iter().collect(), kind.to_string())),
+        _ => Err(MissionFileError::ComplexItem { index, kind: kind.to_string() }),
+    }
+}
+
+fn simple_item(it: &Value, field: &str, seq: u16) -> Result<MissionItem, MissionFileError> {
+    let name = |f: &str| format!("{field}.{f}");
     let command = it
         .get("command")
         .and_then(Value::as_u64)
@@ -111,13 +157,31 @@ pub(super) fn make_item(
         param4: p[3] as f32,
         x,
         y,
-        z: nan0(p[6]) as f32,
+        z: p[6] as f32,
         kind,
     }
 }
 
+/// x/y: MISSION_ITEM_INT has no NaN; an unset coordinate is 0.
 fn nan0(v: f64) -> f64 {
     if v.is_finite() { v } else { 0.0 }
+}
+
+fn parse_rally(r: &Value) -> Result<Vec<MissionItem>, MissionFileError> {
+    let points = r.get("points").and_then(Value::as_array).map_or(&[][..], Vec::as_slice);
+    let mut out = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        let field = format!("rallyPoints.points[{i}]");
+        let a = p
+            .as_array()
+            .filter(|a| a.len() >= 3)
+            .ok_or_else(|| field_err(&field, "expected [lat, lon, alt above home]"))?;
+        let seq = u16::try_from(i).map_err(|_| field_err(&field, "more than 65535 points"))?;
+        let params = [0.0, 0.0, 0.0, 0.0, num(&a[0]), num(&a[1]), num(&a[2])];
+        let kind = MissionKind::Rally;
+        out.push(make_item(seq, frame::GLOBAL_RELATIVE_ALT, cmd::RALLY_POINT, true, &params, kind));
+    }
+    Ok(out)
 }
 
 fn fence_item(

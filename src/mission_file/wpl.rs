@@ -2,9 +2,10 @@
 //! tab- or space-separated fields `INDEX CURRENT FRAME COMMAND P1 P2 P3 P4 LAT LON ALT
 //! AUTOCONTINUE`. Following ArduPilot, the first item (index 0) is **home**, its altitude read as
 //! AMSL whatever its frame says; the remaining items are the mission, renumbered from seq 0.
+//! `nan` fields stay NaN (a NaN altitude is refused as it is over MAVLink).
 
 use super::plan_json::make_item;
-use super::{MissionFile, MissionFileError, MissionFormat, check_home};
+use super::{MissionFile, MissionFileError, MissionFormat, Origin, check_home};
 use crate::geo::GeoPoint;
 use crate::mission::fence::Fence;
 use crate::mission::item::{MissionItem, MissionKind};
@@ -45,6 +46,7 @@ fn parse_line(text: &str, line_no: usize) -> Result<Line, MissionFileError> {
 pub(super) fn parse(text: &str) -> Result<MissionFile, MissionFileError> {
     let mut home = None;
     let mut items: Vec<MissionItem> = Vec::new();
+    let mut origins = Vec::new();
     for (i, raw) in text.lines().enumerate().skip(1) {
         if raw.trim().is_empty() {
             continue;
@@ -59,13 +61,17 @@ pub(super) fn parse(text: &str) -> Result<MissionFile, MissionFileError> {
             .map_err(|_| MissionFileError::WplLine { line: i + 1, why: "too many items".into() })?;
         let kind = MissionKind::Mission;
         items.push(make_item(seq, line.frame, line.command, line.autocontinue, &line.params, kind));
+        origins.push(Origin { file_index: i + 1, complex: None });
     }
     let home = home.ok_or(MissionFileError::NoHome)?;
     Ok(MissionFile {
         items,
         fence_items: Vec::new(),
         fence: Fence::default(),
+        rally_items: Vec::new(),
         home,
+        home_alt_given: true,
+        origins,
         format: MissionFormat::Wpl110,
     })
 }

@@ -8,6 +8,7 @@
 //! in which case nothing changed.
 
 use super::VehicleEvent;
+use super::script::ops::Op;
 use super::zones::zone_containing;
 use super::{FlightMode, LandedState, MissionState, Outcome, Refusal, Severity, Vehicle};
 use crate::mission::item::MissionKind;
@@ -241,5 +242,77 @@ impl Vehicle {
             ));
         }
         events
+    }
+}
+
+/// Height above home above which the vehicle counts as having flown since arming, m.
+const FLOWN_ABOVE_M: f64 = 1.0;
+
+/// Height above home under which an armed vehicle counts as sitting on the ground, m.
+const ON_GROUND_BELOW_M: f64 = 0.5;
+
+/// What the ground rules remember between ticks.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct GroundWatch {
+    /// Whether the vehicle has been above [`FLOWN_ABOVE_M`] since it was armed.
+    flown: bool,
+    /// Since when it sits armed on the ground without taking off.
+    since: Option<SimTime>,
+}
+
+impl Vehicle {
+    /// PX4's ground rules, checked every tick while armed:
+    /// * touching the ground outside a landing (the script flies anything but a Land, its
+    ///   disarm or a climb away from the ground) after having flown is a failure: the
+    ///   vehicle stays down, disarms and says so;
+    /// * armed on the ground and not taking off, it disarms after COM_DISARM_PRFLT if it has
+    ///   not flown since arming, after COM_DISARM_LAND if it has (touchdown in Hold, Return,
+    ///   a mission) or when Land is the mode. A script's own Land/disarm ops do their part.
+    pub(super) fn ground_rules(&mut self, now: SimTime, events: &mut Vec<VehicleEvent>) {
+        if !self.armed {
+            return;
+        }
+        let alt_m = -self.true_pos_ned_m().z;
+        if alt_m > FLOWN_ABOVE_M {
+            self.ground.flown = true;
+        }
+        let op = self.script.current();
+        let landing = matches!(op, Some(Op::Land { .. } | Op::Disarm { .. }));
+        let taking_off = matches!(op, Some(Op::Climb { target_ned_m, .. })
+            if -target_ned_m.z > alt_m + 0.2);
+        if alt_m > ON_GROUND_BELOW_M || landing || taking_off {
+            self.ground.since = None;
+            return;
+        }
+        if self.ground.flown && op.is_some() && self.heli.on_ground() {
+            let what =
+                if self.mode == FlightMode::Mission { "a landing item" } else { "a landing" };
+            self.set_disarmed();
+            self.pause_mission();
+            events.push(VehicleEvent::Said(
+                Severity::Critical,
+                format!(
+                    "Failure: touched the ground outside {what} ({} mode); landed and disarmed",
+                    self.mode.name()
+                ),
+            ));
+            return;
+        }
+        let since = *self.ground.since.get_or_insert(now);
+        let after_land = self.ground.flown || self.mode == FlightMode::Land;
+        let (limit_s, name) = if after_land {
+            (self.cfg.disarm_after_land_s, "COM_DISARM_LAND")
+        } else {
+            (self.cfg.disarm_preflight_s, "COM_DISARM_PRFLT")
+        };
+        let enabled = if after_land { limit_s >= 0.0 } else { limit_s > 0.0 };
+        if enabled && now.saturating_since(since).as_secs_f64() >= limit_s {
+            let why = if after_land { "after landing" } else { "on the ground without taking off" };
+            self.set_disarmed();
+            events.push(VehicleEvent::Said(
+                Severity::Info,
+                format!("Disarmed {why} for {limit_s} s ({name})"),
+            ));
+        }
     }
 }

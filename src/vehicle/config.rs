@@ -26,6 +26,9 @@ pub struct VehicleConfig {
     pub acceptance_m: f64,
     /// Time on the ground after touchdown before disarming (COM_DISARM_LAND), s.
     pub disarm_after_land_s: f64,
+    /// Time armed on the ground without taking off before disarming (COM_DISARM_PRFLT), s;
+    /// <= 0 never.
+    pub disarm_preflight_s: f64,
     /// Battery: seconds of flight from full to empty (SIM_BAT_DRAIN).
     pub battery_drain_s: f64,
     /// Battery capacity (SIM_BAT_CAP_MAH), mAh.
@@ -51,6 +54,7 @@ impl VehicleConfig {
             cruise_mps: or("MPC_XY_CRUISE", 10.0),
             acceptance_m: or("NAV_ACC_RAD", 5.0),
             disarm_after_land_s: or("COM_DISARM_LAND", 2.0),
+            disarm_preflight_s: or("COM_DISARM_PRFLT", 10.0),
             battery_drain_s: or("SIM_BAT_DRAIN", 1200.0),
             battery_capacity_mah: or("SIM_BAT_CAP_MAH", 5000.0),
             battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,

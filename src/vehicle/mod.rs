@@ -98,6 +98,8 @@ pub struct Vehicle {
     battery: Battery,
     /// Largest path cross-track error seen, m.
     max_cross_track_m: f64,
+    /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
+    ground: commander::GroundWatch,
 }
 
 impl Vehicle {
@@ -124,6 +126,7 @@ impl Vehicle {
             speed_override_mps: None,
             battery: Battery::full(),
             max_cross_track_m: 0.0,
+            ground: commander::GroundWatch::default(),
         }
     }
 
@@ -139,7 +142,9 @@ impl Vehicle {
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
         self.on_script_events(ops, &mut events);
-        // 4. bookkeeping: path error, battery.
+        // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
+        self.ground_rules(now, &mut events);
+        // 5. bookkeeping: path error, battery.
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
         events
@@ -184,6 +189,7 @@ impl Vehicle {
 
     fn set_disarmed(&mut self) {
         self.armed = false;
+        self.ground = commander::GroundWatch::default();
         self.script = Script::default();
     }
 

@@ -6,6 +6,7 @@
 use super::script::builder::{BuildContext, Builder, mission_script};
 use super::script::ops::{Op, OpEvent};
 use super::{FlightMode, MissionState, Severity, Vehicle, VehicleEvent};
+use crate::mission::feasibility::is_home_line;
 use crate::mission::item::MissionKind;
 use crate::mission::nav::expand;
 use crate::mission::store::MissionStore;
@@ -41,6 +42,12 @@ impl Vehicle {
             from = 0;
         }
         let home_alt_m = self.home().alt_amsl_m;
+        if from == 0 && items.len() > 1 && is_home_line(&items[0], home_alt_m) {
+            // A QGC WPL home line uploaded as item 0 (MAVProxy's `wp load`): not flown.
+            events.push(VehicleEvent::ItemCurrent(0));
+            events.push(VehicleEvent::ItemReached(0));
+            from = 1;
+        }
         let steps = expand(items, from, home_alt_m).map_err(|e| e.to_string())?;
         let ops = mission_script(
             self.build_ctx(missions),
@@ -108,7 +115,14 @@ impl Vehicle {
     ) -> Result<(), String> {
         let mut b = Builder::new(self.build_ctx(missions), self.pos_ned_m(), self.cruise_mps());
         b.goal(target_ned_m, self.cfg.acceptance_m, None, None);
-        let ops = b.finish()?;
+        let mut ops = b.finish()?;
+        // The path ends within the acceptance radius; then hold at the target itself.
+        ops.push(Op::Wait {
+            pos_ned_m: target_ned_m,
+            duration_s: f64::INFINITY,
+            yaw_rad: None,
+            seq: None,
+        });
         self.run_script(ops, now, events);
         Ok(())
     }

@@ -190,6 +190,10 @@ impl<'a> Builder<'a> {
     /// A readable planning failure.
     pub fn return_home(&mut self, seq: Option<u16>) -> Result<(), String> {
         self.flush()?;
+        if let Some(seq) = seq {
+            // As PX4: a Return item is current and reached when the return begins.
+            self.ops.push(Op::Reached { seq });
+        }
         let alt = self.ctx.cfg.rtl_alt_m.max(-self.pos_ned_m.z);
         if (alt + self.pos_ned_m.z).abs() > 0.5 {
             self.climb_to(alt, None);
@@ -197,7 +201,7 @@ impl<'a> Builder<'a> {
         if self.pos_ned_m.xy().norm() > 1.0 {
             self.goal(Vector3::new(0.0, 0.0, -alt), self.ctx.cfg.acceptance_m, None, None);
         }
-        self.land(None, seq)
+        self.land(None, None)
     }
 
     /// Plans the pending goals as one multi-leg plan and appends the path to fly.
