@@ -216,9 +216,7 @@ impl FlyRun {
                 self.tlog = None;
             }
         }
-        for t in &texts {
-            tracing::info!(target: "hexpilot::statustext", "{t}");
-        }
+        // The world already logged each STATUSTEXT once, whole (before chunking).
         texts
     }
 

@@ -46,7 +46,7 @@ pub enum ValidationError {
     },
     /// A frame hexpilot does not accept for this command.
     #[error(
-        "item {seq}: frame {frame} is not supported for command {command}; use 0, 3, 5 or 6 (2 for DO items)"
+        "item {seq}: frame {frame} is not supported for command {command}; send frame 0 (altitude AMSL) or 3 (above home), 2 for items without a position (terrain frame 10 is refused: hexpilot has no terrain data)"
     )]
     Frame {
         /// Offending item.

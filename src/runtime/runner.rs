@@ -168,17 +168,24 @@ impl Runner {
         for o in out.drain(..) {
             match o.dest {
                 Dest::AllLinks => {
+                    // Recorded once (as it went out on the first link), sent on every link.
                     for i in 0..self.links.len() {
-                        self.send(i, &o.payload, None).await;
+                        self.send(i, &o.payload, None, i == 0).await;
                     }
                 }
-                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, None).await,
-                Dest::Peer(l, id) => self.send(usize::from(l.0), &o.payload, Some(id)).await,
+                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, None, true).await,
+                Dest::Peer(l, id) => self.send(usize::from(l.0), &o.payload, Some(id), true).await,
             }
         }
     }
 
-    async fn send(&mut self, link: usize, payload: &Payload, to: Option<crate::protocol::MavId>) {
+    async fn send(
+        &mut self,
+        link: usize,
+        payload: &Payload,
+        to: Option<crate::protocol::MavId>,
+        record: bool,
+    ) {
         let (Some(enc), Some(l)) = (self.encoders.get_mut(link), self.links.get_mut(link)) else {
             return;
         };
@@ -188,7 +195,7 @@ impl Runner {
                 enc.encode_command_ack(*command, *result, *to)
             }
         };
-        if let Some(t) = self.tlog.as_mut()
+        if let Some(t) = self.tlog.as_mut().filter(|_| record)
             && let Err(e) = t.record(self.world.now().as_micros(), &frame)
         {
             tracing::warn!("tlog write failed: {e}");

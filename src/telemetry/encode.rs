@@ -61,12 +61,19 @@ pub fn heartbeat(v: &Snapshot<'_>) -> MavMessage {
     })
 }
 
+/// SYS_STATUS geofence bit (MAV_SYS_STATUS_GEOFENCE in common.xml): present and enabled while
+/// a fence is stored; healthy always (the vehicle plans around its zones, nothing is breached),
+/// so MAVProxy's fence module does not report a breach at connect.
+pub const SENSOR_GEOFENCE: u32 = 0x0010_0000;
+
 fn sys_status(v: &Snapshot<'_>) -> MavMessage {
     let sensors = MavSysStatusSensor::from_bits_truncate(SENSORS_OK);
+    let fence = MavSysStatusSensor::from_bits_truncate(SENSOR_GEOFENCE);
+    let used = if v.fence_stored() { sensors | fence } else { sensors };
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
-        onboard_control_sensors_present: sensors,
-        onboard_control_sensors_enabled: sensors,
-        onboard_control_sensors_health: sensors,
+        onboard_control_sensors_present: used,
+        onboard_control_sensors_enabled: used,
+        onboard_control_sensors_health: sensors | fence,
         load: 0,
         voltage_battery: v_to_mv(v.battery_voltage_v()),
         current_battery: a_to_ca(v.battery_current_a()),

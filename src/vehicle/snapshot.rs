@@ -91,6 +91,11 @@ impl<'a> Snapshot<'a> {
         self.missions.current_seq()
     }
 
+    /// Whether a fence with at least one zone is stored.
+    pub fn fence_stored(&self) -> bool {
+        !self.missions.fence().zones.is_empty()
+    }
+
     /// Number of mission items stored.
     pub fn mission_total(&self) -> u16 {
         self.missions.count(MissionKind::Mission)

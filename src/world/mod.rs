@@ -5,6 +5,7 @@
 //! runtime to send.
 
 pub mod commands;
+pub mod ftp;
 pub mod outbound;
 pub mod upload_check;
 
@@ -180,6 +181,9 @@ impl World {
                 out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
                 self.say_all(r.notices, out);
                 self.dirty.params |= !r.changed.is_empty();
+            }
+            MavMessage::FILE_TRANSFER_PROTOCOL(d) => {
+                out.extend(ftp::answer(d, from, self.own).map(|m| reply(link, from, m)));
             }
             _ => self.handle_legacy(link, from, msg, now, out),
         }
