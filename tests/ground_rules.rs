@@ -12,7 +12,7 @@ use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
 use hexpilot::protocol::command::command_long;
 use hexpilot::telemetry::scheduler::LinkProfile;
-use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::time::SimDuration;
 use hexpilot::vehicle::{FlightMode, MissionState};
 use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::{World, WorldConfig};

@@ -274,5 +274,5 @@ fn every_example_passes_the_checks() {
         }
         checked += 1;
     }
-    assert_eq!(checked, 4, "the four example missions");
+    assert_eq!(checked, 6, "the six example missions");
 }
