@@ -1,6 +1,6 @@
 //! The upload half of the mission service (the ground station writes a list to the vehicle):
 //! MISSION_COUNT → MISSION_REQUEST_INT(0..n−1) → items → whole-list validation → a
-//! [`MissionEvent::Commit`] for the owner of the store → its verdict → MISSION_ACK. Uploads
+//! [`MissionEvent::Commit`](super::mission_protocol::MissionEvent::Commit) for the owner of the store → its verdict → MISSION_ACK. Uploads
 //! are atomic: items collect here and reach the owner only as a complete, valid list.
 
 use super::MavId;
