@@ -284,7 +284,9 @@ def test_unreachable_mission_refused_at_start(flight_vehicle, flight_drone):
         top = max(m.relative_alt / 1e3 for m in ground)
         assert top < GROUND_NOISE_M, f"climbed to {top:.1f} m after the refused start ({why})"
 
-        # Hovering in Hold after a takeoff.
+        # Hovering in Hold after a takeoff. Left armed on the ground, the vehicle has disarmed
+        # by now (COM_DISARM_PRFLT, as PX4): arm again.
+        bounded(action.arm, timeout_s=10, what="arm")
         bounded(action.takeoff, timeout_s=10, what="takeoff")
         wait_until(lambda: telemetry.in_air() and telemetry.flight_mode() == FlightMode.HOLD
                    and telemetry.position().relative_altitude_m > 8.0,

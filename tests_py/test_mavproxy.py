@@ -32,7 +32,8 @@ class MavProxy:
         self.lines: "queue.Queue[str]" = queue.Queue()
         self.seen: list[str] = []
         self.proc = subprocess.Popen(
-            [sys.executable, str(MAVPROXY), f"--master=udpout:127.0.0.1:{port}",
+            # -u: MAVProxy's prints reach the pipe as they happen, not when a buffer fills.
+            [sys.executable, "-u", str(MAVPROXY), f"--master=udpout:127.0.0.1:{port}",
              "--source-system=255", "--source-component=190", f"--default-modules={MODULES}",
              f"--state-basedir={workdir}", "--nowait"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -91,6 +92,9 @@ def test_mavproxy_param_fetch_completes_in_under_2_s(vehicle_factory, mavproxy_f
     mp = mavproxy_factory(v.gcs_bind_port)
     # Connecting fetches the parameters once by itself (FTP first, refused at once).
     mp.expect(r"Received \d+ parameters", 30.0)
+    # pymavlink's param_fetch_all() drops a request within 2 s of the previous one (MAVProxy
+    # then retries from its 1 s idle check): type `param fetch` as a user would, later.
+    time.sleep(2.5)
     t0 = time.monotonic()
     mp.type("param fetch")
     mp.expect(r"Received \d+ parameters", 10.0)
