@@ -274,5 +274,5 @@ fn every_example_passes_the_checks() {
         }
         checked += 1;
     }
-    assert!(checked >= 4, "the example missions ({checked})");
+    assert!(checked >= 8, "the example missions ({checked})");
 }

@@ -113,7 +113,7 @@ pub fn fly(args: FlyArgs) -> Result<()> {
         },
     };
     let params = params_from(&args.params)?;
-    let file = MissionFile::load(&args.file).map_err(|e| anyhow!("{e}"))?;
+    let file = super::files::load_mission(&args.file, &|n| params.get_f64(n))?;
     let world = world_for(&file, params)?;
     let mut run = FlyRun::new(world, &file, &args)?;
     run.start()?;
@@ -218,9 +218,7 @@ impl FlyRun {
                 self.tlog = None;
             }
         }
-        for t in &texts {
-            tracing::info!(target: "hexpilot::statustext", "{t}");
-        }
+        // The world already logged each STATUSTEXT once, whole (before chunking).
         texts
     }
 

@@ -9,6 +9,7 @@ use super::json::plan::plan_json;
 use super::svg::plan::plan_svg;
 use anyhow::anyhow;
 use hexpilot::geo::LocalFrame;
+use hexpilot::mission::feasibility::Limits;
 use hexpilot::mission_file::{MissionFile, MissionFileError};
 use hexpilot::params::ParamStore;
 use hexpilot::planner::Plan;
@@ -70,7 +71,8 @@ pub fn run_plan(
     out_json: Option<&Path>,
     out_svg: Option<&Path>,
 ) -> Result<(Plan, String), PlanCliError> {
-    let mission = MissionFile::load(input)?;
+    let mission = MissionFile::load_checked(input, &Limits::from_params(params))?;
+    super::files::note_home_alt(input, &mission);
     let vcfg = VehicleConfig::from_params(params);
     let cfg = &vcfg.planner;
     let frame = LocalFrame::new(mission.home);

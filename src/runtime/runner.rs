@@ -249,20 +249,25 @@ impl Runner {
             let class = class_of(&o);
             match o.dest {
                 Dest::AllLinks => {
+                    // Recorded once (as it went out on the first link), sent on every link.
                     for i in 0..self.links.len() {
-                        self.send(i, &o.payload, class, Target::All);
+                        self.send(i, &o.payload, class, Target::All, i == 0);
                     }
                 }
-                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, class, Target::All),
-                Dest::Peer(l, id) => self.send(usize::from(l.0), &o.payload, class, Target::Id(id)),
+                Dest::Link(l) => self.send(usize::from(l.0), &o.payload, class, Target::All, true),
+                Dest::Peer(l, id) => {
+                    self.send(usize::from(l.0), &o.payload, class, Target::Id(id), true);
+                }
                 Dest::Reply(l, peer, id) => {
-                    self.send(usize::from(l.0), &o.payload, class, Target::Peer(peer, id));
+                    self.send(usize::from(l.0), &o.payload, class, Target::Peer(peer, id), true);
                 }
             }
         }
     }
 
-    fn send(&mut self, link: usize, payload: &Payload, class: Class, to: Target) {
+    /// Encodes (signed where a key is set) and sends one message; `record` puts it in the tlog
+    /// (a message sent to every link is recorded once).
+    fn send(&mut self, link: usize, payload: &Payload, class: Class, to: Target, record: bool) {
         let (Some(enc), Some(l)) = (self.encoders.get_mut(link), self.links.get_mut(link)) else {
             return;
         };
@@ -273,7 +278,7 @@ impl Runner {
                 enc.encode_command_ack_signed(*command, *result, *to, sign)
             }
         };
-        if let Some(t) = self.tlog.as_mut()
+        if let Some(t) = self.tlog.as_mut().filter(|_| record)
             && let Err(e) = t.record(self.world.now().as_micros(), &frame)
         {
             tracing::warn!("tlog write failed: {e}");

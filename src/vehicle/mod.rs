@@ -104,6 +104,8 @@ pub struct Vehicle {
     pending_cfg: Option<VehicleConfig>,
     /// Plans handed out and waited for (deferred planning).
     planning: planning::Planning,
+    /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
+    ground: commander::GroundWatch,
 }
 
 impl Vehicle {
@@ -132,6 +134,7 @@ impl Vehicle {
             max_cross_track_m: 0.0,
             pending_cfg: None,
             planning: planning::Planning::default(),
+            ground: commander::GroundWatch::default(),
         }
     }
 
@@ -186,7 +189,9 @@ impl Vehicle {
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
         self.on_script_events(ops, &mut events);
-        // 4. bookkeeping: path error, battery.
+        // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
+        self.ground_rules(now, &mut events);
+        // 5. bookkeeping: path error, battery.
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
         // 5. settings that wait for the ground.
@@ -233,6 +238,7 @@ impl Vehicle {
 
     fn set_disarmed(&mut self) {
         self.armed = false;
+        self.ground = commander::GroundWatch::default();
         self.script = Script::default();
     }
 

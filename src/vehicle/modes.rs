@@ -7,6 +7,7 @@ use super::script::builder::compile;
 use super::script::ops::{Op, OpEvent};
 use super::script::route::{BuildContext, RouteBuilder, Travel};
 use super::{FlightMode, MissionState, Severity, Vehicle, VehicleEvent};
+use crate::mission::feasibility::is_home_line;
 use crate::mission::item::MissionKind;
 use crate::mission::nav::steps;
 use crate::mission::store::MissionStore;
@@ -53,6 +54,12 @@ impl Vehicle {
             from = 0;
         }
         let home_alt_m = self.home().alt_amsl_m;
+        if from == 0 && items.len() > 1 && is_home_line(&items[0], home_alt_m) {
+            // A QGC WPL home line uploaded as item 0 (MAVProxy's `wp load`): not flown.
+            events.push(VehicleEvent::ItemCurrent(0));
+            events.push(VehicleEvent::ItemReached(0));
+            from = 1;
+        }
         let steps = steps(items, from, home_alt_m).map_err(|e| e.to_string())?;
         let req = self.mission_request(missions.fence(), steps);
         self.plan_and_fly(req, now, events)

@@ -93,7 +93,15 @@ impl PlanRequest {
             Job::Goto { target_ned_m } => {
                 let mut b = RouteBuilder::new(ctx, self.pos_ned_m, self.speed_mps);
                 b.goal(*target_ned_m, self.cfg.acceptance_m, None, None);
-                compile(b.finish().map_err(|e| e.to_string())?)
+                let mut ops = compile(b.finish().map_err(|e| e.to_string())?)?;
+                // The path ends within the acceptance radius; then hold at the target itself.
+                ops.push(Op::Wait {
+                    pos_ned_m: *target_ned_m,
+                    duration_s: f64::INFINITY,
+                    yaw_rad: None,
+                    seq: None,
+                });
+                Ok(ops)
             }
         }
     }

@@ -6,6 +6,7 @@
 
 mod command_args;
 pub mod commands;
+pub mod ftp;
 pub mod outbound;
 pub mod planning;
 pub mod signing;
@@ -224,6 +225,9 @@ impl World {
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => self.handle_params(link, from, msg, now, out),
+            MavMessage::FILE_TRANSFER_PROTOCOL(d) => {
+                out.extend(ftp::answer(d, from, self.own).map(|m| reply(link, from, m)));
+            }
             _ => self.handle_legacy(link, from, msg, now, out),
         }
     }
