@@ -65,7 +65,7 @@ lint-doc:
 ## No cycle between top-level modules, no clock/tokio/socket/HashMap in the core, and the
 ## module graph in ARCHITECTURE.md up to date (also part of `cargo test`).
 lint-architecture:
-	$(CARGO) test --release --test architecture
+	$(CARGO) test --release --test it architecture::
 
 ## Exactly what CI runs.
 ci:

@@ -67,10 +67,15 @@ class MavProxy:
         if self.proc.poll() is None:
             try:
                 self.type("exit")
-                self.proc.wait(timeout=5)
+                self.proc.wait(timeout=1)
             except (BrokenPipeError, subprocess.TimeoutExpired):
-                self.proc.kill()
-                self.proc.wait(timeout=5)
+                # MAVProxy's exit waits for its module threads; nothing is left to check.
+                self.proc.terminate()
+                try:
+                    self.proc.wait(timeout=2)
+                except subprocess.TimeoutExpired:
+                    self.proc.kill()
+                    self.proc.wait(timeout=5)
 
 
 @pytest.fixture

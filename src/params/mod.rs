@@ -40,7 +40,7 @@ pub fn metadata() -> Result<Vec<ParamMeta>, MetaError> {
     parse_groups(GROUPS)
 }
 
-const EMBEDDED_VALID: &str = "embedded params/*.toml validate (tests/params_meta.rs checks it)";
+const EMBEDDED_VALID: &str = "embedded params/*.toml validate (tests/it/params_meta.rs checks it)";
 
 /// `params/default.params` as generated from the embedded metadata.
 pub fn render_default_params() -> String {

@@ -7,7 +7,7 @@ use super::meta::{ParamMeta, ParamType};
 use super::store::{ParamValue, default_value};
 
 /// The command that regenerates the files, quoted in their headers and in the test failure.
-pub const BLESS_COMMAND: &str = "HEXPILOT_BLESS=1 cargo test --release --test params_files";
+pub const BLESS_COMMAND: &str = "HEXPILOT_BLESS=1 cargo test --release --test it params_files::";
 
 /// Header lines of `params/default.params` (without the column legend).
 fn default_header() -> Vec<String> {

@@ -43,7 +43,7 @@ pub use mission::{StartState, Waypoint, plan_mission, plan_to};
 pub use plan::{LegInfo, Maneuver, Plan, PlanPoint};
 pub use speed::Dynamics;
 
-/// Not an API: the search internals that `tests/planner_props.rs`, `tests/planner_unit.rs` and
+/// Not an API: the search internals that `tests/it/planner_props.rs`, `tests/it/planner_unit.rs` and
 /// `benches/planner.rs` drive directly (a lattice built by hand, one leg's A*, the speed
 /// algorithms on synthetic chains). Hidden from the docs; nothing else may use it.
 #[doc(hidden)]

@@ -6,7 +6,7 @@
 //! `//!` line is not a dependency. Dependencies are the `crate::X` (and, from the binary,
 //! `hexpilot::X`) paths; `super::` paths are not followed, so reach other top-level modules
 //! through `crate::`. Regenerate the graph in ARCHITECTURE.md with
-//! `HEXPILOT_BLESS=1 cargo test --release --test architecture`.
+//! `HEXPILOT_BLESS=1 cargo test --release --test it architecture::`.
 
 use std::collections::{BTreeMap, BTreeSet, VecDeque};
 use std::path::{Path, PathBuf};
@@ -26,7 +26,7 @@ const FORBIDDEN_IN_CORE: &[(&str, &str)] = &[
     ("HashMap<", "hash-ordered iteration"),
 ];
 
-const BLESS_COMMAND: &str = "HEXPILOT_BLESS=1 cargo test --release --test architecture";
+const BLESS_COMMAND: &str = "HEXPILOT_BLESS=1 cargo test --release --test it architecture::";
 const GRAPH_BEGIN: &str = "<!-- module-graph:begin -->";
 const GRAPH_END: &str = "<!-- module-graph:end -->";
 

@@ -101,7 +101,7 @@ fn other_value(m: &ParamMeta) -> ParamValue {
 
 /// Parameters read at each upload, by the mission service or by the link's signing gate, not
 /// part of the vehicle config: their effect is checked through behaviour below (missions) and
-/// in `tests/signing_world.rs` (MAV_SIGN_CFG applies from the next frame).
+/// in `tests/it/signing_world.rs` (MAV_SIGN_CFG applies from the next frame).
 const UPLOAD_PARAMS: [&str; 4] = ["MIS_ITEMS_MAX", "MIS_DIST_1WP", "MIS_DIST_WPS", "MAV_SIGN_CFG"];
 
 #[test]

@@ -1,0 +1,35 @@
+//! All Rust integration tests in one crate (one link instead of one per file). Each module
+//! is one former test file; `cargo test --release --test it MODULE::` runs one of them.
+mod architecture;
+mod control_closed_loop;
+mod control_guidance;
+mod dynamics_disturbance;
+mod dynamics_params;
+mod dynamics_physics;
+mod ground_rules;
+mod mission_files;
+mod mission_protocol;
+mod one_interpreter;
+mod params_apply;
+mod params_files;
+mod params_meta;
+mod params_service;
+mod params_store;
+mod persist_errors;
+mod planner_examples;
+mod planner_flight;
+mod planner_mission_file;
+mod planner_props;
+mod planner_unit;
+mod signing;
+mod signing_world;
+mod smoothing_plan;
+mod smoothing_planner_margin;
+mod telemetry_budget;
+mod upload_feasibility;
+mod vehicle_script;
+mod world_commands;
+mod world_flight;
+mod world_fuzz;
+mod world_robustness;
+mod world_stored;
