@@ -35,34 +35,7 @@ pub struct SaveError {
 /// # Errors
 /// [`SaveError`] naming the path, the step and the OS error; `path` is untouched then.
 pub fn save(path: &Path, bytes: &[u8]) -> Result<(), SaveError> {
-    let err =
-        |step: &'static str| move |source| SaveError { path: path.to_path_buf(), step, source };
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    fs::create_dir_all(dir).map_err(err("creating the directory"))?;
-    let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = dir.join(format!(".{file_name}{TMP_MARK}{}", std::process::id()));
-    let written = OpenOptions::new()
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .open(&tmp)
-        .and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
-    if let Err(e) = written {
-        let _ = fs::remove_file(&tmp);
-        return Err(err("writing a temporary file")(e));
-    }
-    if let Err(e) = fs::rename(&tmp, path) {
-        let _ = fs::remove_file(&tmp);
-        return Err(err("renaming the temporary file over it")(e));
-    }
-    // Make the rename itself durable.
-    if let Ok(d) = File::open(dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
+    replace_file(path, bytes, false)
 }
 
 /// [`save`] returning the bare OS error (callers name the path themselves).
@@ -80,6 +53,12 @@ pub fn atomic_write(path: &Path, bytes: &[u8]) -> io::Result<()> {
 /// # Errors
 /// [`SaveError`] naming the path, the step and the OS error; `path` is untouched then.
 pub fn save_private(path: &Path, bytes: &[u8]) -> Result<(), SaveError> {
+    replace_file(path, bytes, true)
+}
+
+/// Writes `bytes` to a temporary file beside `path` (mode 0600 when `private`), syncs it and
+/// renames it over `path`; on any failure the temporary file is removed and `path` untouched.
+fn replace_file(path: &Path, bytes: &[u8], private: bool) -> Result<(), SaveError> {
     let err =
         |step: &'static str| move |source| SaveError { path: path.to_path_buf(), step, source };
     let dir = match path.parent() {
@@ -89,11 +68,15 @@ pub fn save_private(path: &Path, bytes: &[u8]) -> Result<(), SaveError> {
     fs::create_dir_all(dir).map_err(err("creating the directory"))?;
     let file_name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp = dir.join(format!(".{file_name}{TMP_MARK}{}", std::process::id()));
-    let _ = fs::remove_file(&tmp); // a stale one may have another mode
     let mut opts = OpenOptions::new();
-    opts.write(true).create_new(true);
-    #[cfg(unix)]
-    std::os::unix::fs::OpenOptionsExt::mode(&mut opts, 0o600);
+    if private {
+        let _ = fs::remove_file(&tmp); // a stale one may have another mode
+        opts.write(true).create_new(true);
+        #[cfg(unix)]
+        std::os::unix::fs::OpenOptionsExt::mode(&mut opts, 0o600);
+    } else {
+        opts.write(true).create(true).truncate(true);
+    }
     let written = opts.open(&tmp).and_then(|mut f| f.write_all(bytes).and_then(|()| f.sync_all()));
     if let Err(e) = written {
         let _ = fs::remove_file(&tmp);
@@ -103,6 +86,7 @@ pub fn save_private(path: &Path, bytes: &[u8]) -> Result<(), SaveError> {
         let _ = fs::remove_file(&tmp);
         return Err(err("renaming the temporary file over it")(e));
     }
+    // Make the rename itself durable.
     if let Ok(d) = File::open(dir) {
         let _ = d.sync_all();
     }
