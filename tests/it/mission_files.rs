@@ -127,7 +127,11 @@ fn plan_smooth_and_fly_accept_and_refuse_the_same_files() {
                 assert_eq!(fly.as_ref().err(), Some(&expect), "fly {}", f.display());
             }
             Ok(_) => {
-                assert_eq!(plan.is_ok(), smooth.is_ok(), "{}: {plan:?} / {smooth:?}", f.display());
+                assert!(
+                    plan.is_ok() && smooth.is_ok(),
+                    "{}: accepted, yet plan {plan:?} / smooth {smooth:?}",
+                    f.display()
+                );
                 // Accepted files start flying: 5 s later the mission is not yet done.
                 let fly = fly.expect_err("5 s is too short to finish");
                 assert!(fly.contains("did not complete within"), "{}: {fly}", f.display());
