@@ -25,6 +25,7 @@ mod signing;
 mod signing_world;
 mod smoothing_plan;
 mod smoothing_planner_margin;
+mod support;
 mod telemetry_budget;
 mod upload_feasibility;
 mod vehicle_script;

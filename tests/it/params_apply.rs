@@ -6,7 +6,7 @@
 //! SIM_BAT_MIN_PCT and COM_ARM_CHK → prearm, HELI_MASS → flagged in flight, applied after
 //! landing.
 
-use hexpilot::geo::{GeoPoint, LocalFrame};
+use hexpilot::geo::GeoPoint;
 use hexpilot::mission::store::MissionStore;
 use hexpilot::params::{Apply, ParamMeta, ParamStore, ParamType, ParamValue};
 use hexpilot::protocol::MavId;
@@ -18,7 +18,6 @@ use hexpilot::time::SimDuration;
 use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
-use nalgebra::Vector3;
 
 const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
 const GCS: MavId = MavId { system_id: 245, component_id: 190 };
@@ -263,24 +262,7 @@ fn airframe_changes_in_flight_wait_for_the_ground() {
 // --- upload limits -------------------------------------------------------------------------
 
 fn waypoint(seq: u16, ned: (f64, f64)) -> MISSION_ITEM_INT_DATA {
-    let g = LocalFrame::new(HOME).to_geo(Vector3::new(ned.0, ned.1, -40.0));
-    MISSION_ITEM_INT_DATA {
-        param1: 0.0,
-        param2: 0.0,
-        param3: 0.0,
-        param4: f32::NAN,
-        x: (g.lat_deg * 1e7).round() as i32,
-        y: (g.lon_deg * 1e7).round() as i32,
-        z: 40.0,
-        seq,
-        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-        target_system: 1,
-        target_component: 1,
-        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        current: u8::from(seq == 0),
-        autocontinue: 1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
+    crate::support::waypoint_40m(HOME, seq, ned.0, ned.1)
 }
 
 fn mission_ack(out: &[Outbound]) -> Option<MavMissionResult> {

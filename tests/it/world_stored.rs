@@ -3,7 +3,7 @@
 //! STATUSTEXT naming the path and the OS error, and the state stays as it was. Also: commands
 //! with coordinates, altitudes or speeds out of range are DENIED with a STATUSTEXT.
 
-use hexpilot::geo::{GeoPoint, LocalFrame};
+use hexpilot::geo::GeoPoint;
 use hexpilot::mission::item::MissionKind;
 use hexpilot::mission::store::MissionStore;
 use hexpilot::params::{ParamStore, ParamValue};
@@ -18,7 +18,6 @@ use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::sink::{DirSink, StateSink};
 use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::*;
-use nalgebra::Vector3;
 use std::fs;
 
 const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
@@ -67,24 +66,7 @@ fn param_set(w: &mut World, name: &str, value: ParamValue) -> Vec<Outbound> {
 }
 
 fn waypoint(seq: u16, n_m: f64) -> MISSION_ITEM_INT_DATA {
-    let g = LocalFrame::new(HOME).to_geo(Vector3::new(n_m, 0.0, -40.0));
-    MISSION_ITEM_INT_DATA {
-        param1: 0.0,
-        param2: 0.0,
-        param3: 0.0,
-        param4: f32::NAN,
-        x: (g.lat_deg * 1e7).round() as i32,
-        y: (g.lon_deg * 1e7).round() as i32,
-        z: 40.0,
-        seq,
-        command: MavCmd::MAV_CMD_NAV_WAYPOINT,
-        target_system: 1,
-        target_component: 1,
-        frame: MavFrame::MAV_FRAME_GLOBAL_RELATIVE_ALT,
-        current: u8::from(seq == 0),
-        autocontinue: 1,
-        mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
-    }
+    crate::support::waypoint_40m(HOME, seq, n_m, 0.0)
 }
 
 /// Uploads `n` waypoints; returns the MISSION_ACK result and every STATUSTEXT.
