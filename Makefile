@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV := tests_py/.venv
 BIN := target/release/hexpilot
 
-.PHONY: run build test test-rust test-py venv bench fmt lint ci clean
+.PHONY: run build build-tests test test-rust test-py venv bench fmt lint ci clean
 
 ## Start the vehicle with the default parameters at the default home (Ctrl-C to stop).
 run: build
@@ -15,7 +15,15 @@ build:
 	$(CARGO) build --release
 
 ## Build, run the Rust tests, create the Python venv from pinned requirements, run pytest.
-test: build test-rust test-py
+## The one cargo build (binary, unit and integration tests) and the venv install run side by
+## side: pip waits on the network and the disk, cargo on the CPU.
+test:
+	$(MAKE) -j2 build-tests venv
+	$(MAKE) test-rust test-py
+
+## The release binary and every test binary, in one cargo invocation.
+build-tests:
+	$(CARGO) test --release --no-run
 
 ## Every test binary runs even when one fails (a red architecture test hides nothing).
 test-rust:

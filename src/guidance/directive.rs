@@ -1,6 +1,7 @@
 //! What the vehicle asks of the closed-loop helicopter each physics step.
 
 use super::path::RefPath;
+use super::target::TrackTarget;
 use crate::time::SimTime;
 use nalgebra::Vector3;
 
@@ -31,6 +32,8 @@ pub enum Directive<'a> {
         /// Simulated time at which the path's first time stamp applies.
         start: SimTime,
     },
+    /// Track a target set from outside (offboard setpoint, sticks, orbit), re-sent every step.
+    Track(TrackTarget),
     /// Descend at a bounded rate over (north, east) until ground contact, then idle.
     Land {
         /// North of the landing point, m.
@@ -50,6 +53,7 @@ impl Directive<'_> {
             Directive::ClimbTo { .. } => (3, 0, 0),
             Directive::FollowPath { path, start } => (4, start.as_micros(), path.len()),
             Directive::Land { .. } => (5, 0, 0),
+            Directive::Track(_) => (6, 0, 0),
         }
     }
 }

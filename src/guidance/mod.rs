@@ -6,11 +6,13 @@ pub mod directive;
 pub mod follower;
 pub mod path;
 pub mod profile;
+pub mod target;
 
 pub use directive::Directive;
 pub use follower::{PathFollower, PathStatus};
 pub use path::{RefPath, RefPoint};
 pub use profile::{ProfileSpec, trapezoid_path};
+pub use target::TrackTarget;
 
 /// Why a reference path was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]

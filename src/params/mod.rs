@@ -30,6 +30,7 @@ pub const GROUPS: &[(&str, &str)] = &[
     ("airframe", include_str!("../../params/airframe.toml")),
     ("control", include_str!("../../params/control.toml")),
     ("sim", include_str!("../../params/sim.toml")),
+    ("failsafe", include_str!("../../params/failsafe.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).

@@ -353,7 +353,7 @@ mod tests {
         let mut t = SimTime::ZERO;
         while t < SimTime::ZERO + SimDuration::from_secs(20) {
             t += LOGIC_TICK;
-            v.tick(t);
+            v.tick(t, &missions);
         }
         let snap = v.snapshot(&missions);
         let MavMessage::GLOBAL_POSITION_INT(g) = encode(Stream::GlobalPositionInt, &snap, t) else {

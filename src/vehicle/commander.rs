@@ -89,6 +89,12 @@ impl Vehicle {
     /// Why the mode's flight cannot start (the mode stays as it was).
     pub fn set_mode(&mut self, mode: FlightMode, missions: &MissionStore, now: SimTime) -> Outcome {
         let mut events = Vec::new();
+        if mode.is_external() && !self.external_mode_supported(mode) {
+            return Err(Refusal(format!(
+                "{} mode not supported; use Hold, Mission, Return, Land or Takeoff",
+                mode.name()
+            )));
+        }
         let planned = !self.script.is_empty() || self.pending_plan().is_some();
         if mode == self.mode && (mode != FlightMode::Mission || planned) {
             return Ok(events);
@@ -133,7 +139,7 @@ impl Vehicle {
         }
     }
 
-    fn pause_mission(&mut self) {
+    pub(super) fn pause_mission(&mut self) {
         if self.mission_state == MissionState::Active {
             self.mission_state = MissionState::Paused;
         }

@@ -3,6 +3,7 @@
 //! once, the airframe, physics and gains (`apply = "disarmed"` in `params/*.toml`) when the
 //! vehicle is disarmed on the ground.
 
+use super::failsafe::FailsafeConfig;
 use crate::control::Gains;
 use crate::dynamics::{Airframe, PhysicsConfig};
 use crate::params::ParamStore;
@@ -43,6 +44,8 @@ pub struct VehicleConfig {
     pub battery_min_frac: f64,
     /// Whether pre-arm checks run (COM_ARM_CHK).
     pub prearm_checks: bool,
+    /// Failsafe actions and timeouts.
+    pub failsafe: FailsafeConfig,
 }
 
 impl VehicleConfig {
@@ -66,6 +69,7 @@ impl VehicleConfig {
             battery_capacity_mah: or("SIM_BAT_CAP_MAH", 5000.0),
             battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,
             prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
+            failsafe: FailsafeConfig::from_lookup(&get),
         }
     }
 

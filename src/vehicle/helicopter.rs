@@ -11,8 +11,8 @@ use crate::control::{CascadeController, ControlError, Gains, Setpoint};
 use crate::dynamics::{
     Actuators, Airframe, Disturbances, HeliModel, PhysicsConfig, RigidBodyState,
 };
-use crate::guidance::Directive;
 use crate::guidance::follower::{PathFollower, PathStatus, hold_setpoint};
+use crate::guidance::{Directive, TrackTarget};
 use crate::time::{SimDuration, SimTime};
 use nalgebra::Vector3;
 
@@ -179,6 +179,7 @@ impl Helicopter {
                 let yaw = self.sensed.yaw_rad();
                 Some(self.follower.update(path, g, &pos, yaw, t))
             }
+            Directive::Track(target) => Some(self.track(&target, &pos)),
             Directive::Land { north_m, east_m } => {
                 if self.touched_down {
                     return None;
@@ -191,6 +192,28 @@ impl Helicopter {
                 sp.climb_ref_mps = -rate;
                 Some(sp)
             }
+        }
+    }
+
+    /// The setpoint for an outside target: a position is held (its velocity, if any, added as
+    /// feed-forward); a velocity alone is flown at the altitude the vehicle is at, with the
+    /// vertical part as climb rate. The heading is the target's, else kept.
+    fn track(&self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
+        let yaw = target.yaw_rad.unwrap_or(self.yaw_hold_rad);
+        let vel = target.vel_ned_mps.unwrap_or_else(Vector3::zeros);
+        match target.pos_ned_m {
+            Some(p) => {
+                let mut sp = self.hold(&p, pos, yaw);
+                sp.vel_ref_ne_mps += vel.xy();
+                sp.climb_ref_mps = -vel.z;
+                sp
+            }
+            None => Setpoint {
+                alt_ref_m: -pos.z,
+                climb_ref_mps: -vel.z,
+                vel_ref_ne_mps: vel.xy(),
+                yaw_ref_rad: yaw,
+            },
         }
     }
 

@@ -11,6 +11,8 @@
 pub mod battery;
 pub mod commander;
 pub mod config;
+pub mod external;
+pub mod failsafe;
 pub mod helicopter;
 pub mod modes;
 pub mod planning;
@@ -24,6 +26,7 @@ pub use state::{FlightMode, LandedState, MissionState};
 
 use crate::geo::{GeoPoint, LocalFrame};
 use crate::guidance::Directive;
+use crate::mission::store::MissionStore;
 use crate::time::{SimDuration, SimTime};
 use battery::Battery;
 use config::VehicleConfig;
@@ -102,6 +105,8 @@ pub struct Vehicle {
     /// Settings set while flying that apply at the next disarm on the ground (airframe,
     /// physics, gains).
     pending_cfg: Option<VehicleConfig>,
+    /// Active failsafe causes and the incident log.
+    failsafes: failsafe::Failsafes,
     /// Plans handed out and waited for (deferred planning).
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
@@ -133,6 +138,7 @@ impl Vehicle {
             battery: Battery::full(),
             max_cross_track_m: 0.0,
             pending_cfg: None,
+            failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
         }
@@ -177,8 +183,10 @@ impl Vehicle {
         self.hold_here();
     }
 
-    /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]).
-    pub fn tick(&mut self, now: SimTime) -> Vec<VehicleEvent> {
+    /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
+    /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
+    pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
+        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
@@ -202,7 +210,11 @@ impl Vehicle {
     /// Runs the physics from `from` to `to` with the directive of the moment; a controller
     /// failure disarms.
     fn fly_physics(&mut self, from: SimTime, to: SimTime, events: &mut Vec<VehicleEvent>) {
-        let directive = directive_for(self.armed, &self.script, self.heli.on_ground(), &self.hold);
+        let external = self.external_directive();
+        let directive = match external {
+            Some(d) if self.armed && self.script.is_empty() => d,
+            _ => directive_for(self.armed, &self.script, self.heli.on_ground(), &self.hold),
+        };
         if let Err(e) = self.heli.advance(&directive, from, to) {
             events.push(VehicleEvent::Said(
                 Severity::Critical,
@@ -243,10 +255,7 @@ impl Vehicle {
     }
 
     /// The telemetry view of the vehicle now, with the mission progress from `missions`.
-    pub fn snapshot<'a>(
-        &'a self,
-        missions: &'a crate::mission::store::MissionStore,
-    ) -> Snapshot<'a> {
+    pub fn snapshot<'a>(&'a self, missions: &'a MissionStore) -> Snapshot<'a> {
         Snapshot::new(self, missions)
     }
 

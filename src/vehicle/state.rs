@@ -1,7 +1,8 @@
-//! The vehicle's state vocabulary: flight modes (PX4's AUTO sub modes), landed state and
+//! The vehicle's state vocabulary: flight modes (PX4's main and AUTO sub modes), landed state and
 //! mission progress.
 
-/// PX4 flight modes hexpilot reports (main mode 4 = AUTO, with these sub modes).
+/// PX4 flight modes hexpilot knows: the AUTO sub modes it flies itself, and the modes flown
+/// from outside (sticks, offboard setpoints, orbit).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum FlightMode {
     /// AUTO.READY: on the ground, disarmed, nothing to do.
@@ -16,48 +17,107 @@ pub enum FlightMode {
     Return,
     /// AUTO.LAND: descend and land in place.
     Land,
+    /// MANUAL: sticks drive attitude and collective directly.
+    Manual,
+    /// STABILIZED: sticks command tilt and heading rate, the collective from the throttle stick.
+    Stabilized,
+    /// ALTCTL: sticks command tilt and climb rate; centred throttle holds the altitude.
+    Altitude,
+    /// POSCTL: sticks command velocity; centred sticks hold the position.
+    Position,
+    /// POSCTL.ORBIT: circle a centre (DO_ORBIT).
+    Orbit,
+    /// OFFBOARD: follow setpoints streamed by a companion or ground station.
+    Offboard,
+}
+
+/// PX4 main modes (`custom_mode >> 16 & 0xFF`).
+mod main_mode {
+    pub const MANUAL: u8 = 1;
+    pub const ALTCTL: u8 = 2;
+    pub const POSCTL: u8 = 3;
+    pub const AUTO: u8 = 4;
+    pub const OFFBOARD: u8 = 6;
+    pub const STABILIZED: u8 = 7;
 }
 
 impl FlightMode {
     /// PX4 main mode (AUTO).
-    pub const PX4_MAIN_AUTO: u8 = 4;
+    pub const PX4_MAIN_AUTO: u8 = main_mode::AUTO;
 
-    /// PX4 sub mode of AUTO.
-    pub fn px4_sub_mode(self) -> u8 {
+    /// Every mode, in PX4's numbering order.
+    pub const ALL: [FlightMode; 12] = [
+        FlightMode::Manual,
+        FlightMode::Altitude,
+        FlightMode::Position,
+        FlightMode::Orbit,
+        FlightMode::Ready,
+        FlightMode::Takeoff,
+        FlightMode::Hold,
+        FlightMode::Mission,
+        FlightMode::Return,
+        FlightMode::Land,
+        FlightMode::Offboard,
+        FlightMode::Stabilized,
+    ];
+
+    /// The PX4 (main, sub) mode pair.
+    pub fn px4_modes(self) -> (u8, u8) {
+        use main_mode::*;
         match self {
-            FlightMode::Ready => 1,
-            FlightMode::Takeoff => 2,
-            FlightMode::Hold => 3,
-            FlightMode::Mission => 4,
-            FlightMode::Return => 5,
-            FlightMode::Land => 6,
+            FlightMode::Ready => (AUTO, 1),
+            FlightMode::Takeoff => (AUTO, 2),
+            FlightMode::Hold => (AUTO, 3),
+            FlightMode::Mission => (AUTO, 4),
+            FlightMode::Return => (AUTO, 5),
+            FlightMode::Land => (AUTO, 6),
+            FlightMode::Manual => (MANUAL, 0),
+            FlightMode::Altitude => (ALTCTL, 0),
+            FlightMode::Position => (POSCTL, 0),
+            FlightMode::Orbit => (POSCTL, 1),
+            FlightMode::Offboard => (OFFBOARD, 0),
+            FlightMode::Stabilized => (STABILIZED, 0),
         }
+    }
+
+    /// PX4 sub mode (0 for main modes without sub modes).
+    pub fn px4_sub_mode(self) -> u8 {
+        self.px4_modes().1
     }
 
     /// The HEARTBEAT `custom_mode` value: `(main << 16) | (sub << 24)`.
     pub fn px4_custom_mode(self) -> u32 {
-        (u32::from(Self::PX4_MAIN_AUTO) << 16) | (u32::from(self.px4_sub_mode()) << 24)
+        let (main, sub) = self.px4_modes();
+        (u32::from(main) << 16) | (u32::from(sub) << 24)
     }
 
-    /// The mode for a PX4 (main, sub) pair, if hexpilot supports it.
+    /// The mode for a PX4 (main, sub) pair, if hexpilot knows it. A main mode without sub
+    /// modes ignores the sub mode, as PX4 does.
     pub fn from_px4(main: u8, sub: u8) -> Option<Self> {
-        if main != Self::PX4_MAIN_AUTO {
-            return None;
-        }
-        match sub {
-            1 => Some(FlightMode::Ready),
-            2 => Some(FlightMode::Takeoff),
-            3 => Some(FlightMode::Hold),
-            4 => Some(FlightMode::Mission),
-            5 => Some(FlightMode::Return),
-            6 => Some(FlightMode::Land),
-            _ => None,
-        }
+        let sub = match main {
+            main_mode::AUTO | main_mode::POSCTL => sub,
+            _ => 0,
+        };
+        Self::ALL.into_iter().find(|m| m.px4_modes() == (main, sub))
     }
 
     /// The mode for a HEARTBEAT/SET_MODE `custom_mode` value.
     pub fn from_px4_custom_mode(custom_mode: u32) -> Option<Self> {
         Self::from_px4(((custom_mode >> 16) & 0xFF) as u8, ((custom_mode >> 24) & 0xFF) as u8)
+    }
+
+    /// Whether the mode is flown from outside (sticks, setpoints, orbit) rather than by a
+    /// script the vehicle planned.
+    pub fn is_external(self) -> bool {
+        matches!(
+            self,
+            FlightMode::Manual
+                | FlightMode::Stabilized
+                | FlightMode::Altitude
+                | FlightMode::Position
+                | FlightMode::Orbit
+                | FlightMode::Offboard
+        )
     }
 
     /// A short readable name (as MAVSDK/QGroundControl show it).
@@ -69,6 +129,12 @@ impl FlightMode {
             FlightMode::Mission => "Mission",
             FlightMode::Return => "Return",
             FlightMode::Land => "Land",
+            FlightMode::Manual => "Manual",
+            FlightMode::Stabilized => "Stabilized",
+            FlightMode::Altitude => "Altitude",
+            FlightMode::Position => "Position",
+            FlightMode::Orbit => "Orbit",
+            FlightMode::Offboard => "Offboard",
         }
     }
 }
@@ -115,6 +181,14 @@ mod tests {
         for m in [FlightMode::Ready, FlightMode::Takeoff, FlightMode::Hold, FlightMode::Mission] {
             assert_eq!(FlightMode::from_px4_custom_mode(m.px4_custom_mode()), Some(m));
         }
-        assert_eq!(FlightMode::from_px4(3, 0), None);
+        assert_eq!(FlightMode::from_px4(3, 0), Some(FlightMode::Position));
+        assert_eq!(FlightMode::from_px4(3, 1), Some(FlightMode::Orbit));
+        assert_eq!(FlightMode::from_px4(6, 0), Some(FlightMode::Offboard));
+        assert_eq!(FlightMode::Offboard.px4_custom_mode(), 6 << 16);
+        assert_eq!(FlightMode::from_px4(5, 0), None);
+        assert_eq!(FlightMode::from_px4(4, 7), None);
+        for m in FlightMode::ALL {
+            assert_eq!(FlightMode::from_px4_custom_mode(m.px4_custom_mode()), Some(m));
+        }
     }
 }

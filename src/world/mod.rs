@@ -359,7 +359,7 @@ impl World {
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
         while self.vehicle.now() + LOGIC_TICK <= now {
             let t = self.vehicle.now() + LOGIC_TICK;
-            let events = self.vehicle.tick(t);
+            let events = self.vehicle.tick(t, &self.missions);
             self.apply_vehicle_events(events, out);
             self.emit_telemetry(t, out);
         }
