@@ -57,6 +57,22 @@ pub struct FlyArgs {
     /// Give up after this much simulated time, s.
     #[arg(long, default_value_t = 7200.0)]
     pub max_sim_s: f64,
+    /// Mean wind `SPEED,DIR`: m/s, and degrees it comes from (0 = from north); sets
+    /// SIM_WIND_SPD and SIM_WIND_DIR over the parameter file.
+    #[arg(long, value_name = "SPD,DIR", value_parser = parse_wind)]
+    pub wind: Option<(f64, f64)>,
+}
+
+/// `SPEED,DIR` of `--wind`: two finite numbers, speed ≥ 0.
+fn parse_wind(s: &str) -> Result<(f64, f64), String> {
+    let bad = || format!("--wind {s:?} must be SPEED,DIR: m/s and degrees from (e.g. 8,270)");
+    let (spd, dir) = s.split_once(',').ok_or_else(bad)?;
+    let spd: f64 = spd.trim().parse().map_err(|_| bad())?;
+    let dir: f64 = dir.trim().parse().map_err(|_| bad())?;
+    if !(spd.is_finite() && dir.is_finite() && spd >= 0.0) {
+        return Err(bad());
+    }
+    Ok((spd, dir.rem_euclid(360.0)))
 }
 
 /// What the flight did.
@@ -112,7 +128,11 @@ pub fn fly(args: FlyArgs) -> Result<()> {
             _ => bail!("--speedup {s:?} must be `max` or a positive number"),
         },
     };
-    let params = params_from(&args.params)?;
+    let mut params = params_from(&args.params)?;
+    if let Some((spd, dir)) = args.wind {
+        params.set("SIM_WIND_SPD", spd).map_err(|e| anyhow!("--wind speed {spd}: {e}"))?;
+        params.set("SIM_WIND_DIR", dir).map_err(|e| anyhow!("--wind direction {dir}: {e}"))?;
+    }
     let file = super::files::load_mission(&args.file, &|n| params.get_f64(n))?;
     let world = world_for(&file, params)?;
     let mut run = FlyRun::new(world, &file, &args)?;

@@ -14,7 +14,7 @@ use hexpilot::dynamics::Airframe;
 use hexpilot::geo::LocalFrame;
 use hexpilot::guidance::RefPath;
 use hexpilot::planner::zones::ZoneNe;
-use hexpilot::smoothing::{SmoothError, SmoothResult, smooth as smooth_path};
+use hexpilot::smoothing::{SmoothError, SmoothResult, SmoothWind, smooth_in_wind};
 use hexpilot::vehicle::config::VehicleConfig;
 use hexpilot::vehicle::script::path::ref_path;
 use hexpilot::vehicle::script::route::home_route;
@@ -38,6 +38,8 @@ pub struct SmoothJob<'a> {
     pub frame: &'a LocalFrame,
     /// Zones as closed (north, east) polylines in m, for the SVG.
     pub zones_ne: &'a [Vec<(f64, f64)>],
+    /// The wind (`SIM_WIND_*`; calm with HSIM_DIST_ON 0).
+    pub wind: SmoothWind,
 }
 
 /// Why [`write_outputs`] failed.
@@ -73,6 +75,7 @@ pub fn smooth(args: FileJobArgs) -> anyhow::Result<()> {
         step_s: params.get_f64("HSIM_SMOOTH_DT").unwrap_or(0.05),
         frame: &frame,
         zones_ne: &zones,
+        wind: SmoothWind::of(&cfg.physics),
     };
     let (result, smooth_ms) = write_outputs(&path, &job, args.out.as_deref(), args.svg.as_deref())
         .map_err(|e| fail(&e))?;
@@ -101,7 +104,7 @@ pub fn write_outputs(
     out_svg: Option<&Path>,
 ) -> Result<(SmoothResult, f64), SmoothCliError> {
     let t0 = std::time::Instant::now();
-    let result = smooth_path(path, job.airframe, job.gains, job.step_s)?;
+    let result = smooth_in_wind(path, job.airframe, job.gains, job.step_s, &job.wind)?;
     let smooth_ms = t0.elapsed().as_secs_f64() * 1e3;
     if let Some(p) = out_json {
         let text = traj_json(&result, job.frame, smooth_ms, JSON_SAMPLE_DT_S);
@@ -144,6 +147,7 @@ mod tests {
             step_s: 0.04,
             frame: &frame,
             zones_ne: &zones,
+            wind: SmoothWind::default(),
         };
         let (r, ms) =
             write_outputs(&small_path(), &job, Some(&json), Some(&svg_path)).expect("written");

@@ -1,5 +1,9 @@
 //! Simulation-mode disturbances, all drawn from one seed: mean wind and gusts, GPS noise and
-//! glitches, IMU noise, actuator bias and delay.
+//! glitches, IMU noise, actuator bias and delay; and injected GPS faults ([`GpsFault`]) in the
+//! sensing step.
+//!
+//! The wind can change while flying ([`Disturbances::set_wind`]): the mean wind is replaced at
+//! once and the gusts' spread changes, their current value relaxing to it.
 //!
 //! Each channel has its own random stream (derived from the seed with [`sub_seed`]), so turning
 //! one disturbance off does not change the others. Coefficients are precomputed for the fixed
@@ -20,12 +24,48 @@ const STREAM_GLITCH: u64 = 3;
 const STREAM_IMU: u64 = 4;
 const STREAM_BIAS: u64 = 5;
 
+/// An injected GPS receiver fault. With any of them the position estimate is lost: the
+/// estimator rejects the receiver (no fix, a frozen position, or one that jumped), so the
+/// sensed horizontal position stays where it was last known and the horizontal velocity is
+/// unknown (sensed as zero: the controllers fly level and the vehicle drifts with the wind);
+/// the height still comes from the barometer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GpsFault {
+    /// The receiver has no fix (FAILURE_TYPE_OFF).
+    Off,
+    /// The receiver repeats its last position (FAILURE_TYPE_STUCK).
+    Stuck,
+    /// The receiver reports a position [`GPS_WRONG_OFFSET_NED_M`] away (FAILURE_TYPE_WRONG).
+    Wrong,
+}
+
+/// How far a wrong GPS receiver's position is from the truth, NED, m.
+pub const GPS_WRONG_OFFSET_NED_M: [f64; 3] = [100.0, 50.0, 0.0];
+
+/// What the GPS receiver reports (GPS_RAW_INT), as opposed to the estimate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GpsReading {
+    /// Whether the receiver has a 3D fix.
+    pub fix: bool,
+    /// The position it reports, NED m from home (the last one when it has no fix).
+    pub pos_ned_m: Vector3<f64>,
+    /// The velocity it reports, NED m/s.
+    pub vel_ned_mps: Vector3<f64>,
+}
+
 /// The disturbance generators of one simulated vehicle.
 #[derive(Debug, Clone)]
 pub struct Disturbances {
     on: bool,
+    wind_on: bool,
     dt_s: f64,
     mean_wind_ned_mps: Vector3<f64>,
+    last_wind_ned_mps: Vector3<f64>,
+    gust_std_mps: f64,
+    gps_fault: Option<GpsFault>,
+    /// The last sensed state before a GPS fault (the estimate holds its position).
+    held: Option<RigidBodyState>,
+    gps_reading: GpsReading,
     gust: [GaussMarkov; 3],
     gps: [GaussMarkov; 3],
     gps_vel_std_mps: f64,
@@ -62,8 +102,18 @@ impl Disturbances {
             if on { (cfg.actuator_delay_s / dt_s).round().max(0.0) as usize } else { 0 };
         Self {
             on,
+            wind_on: cfg.wind_on,
             dt_s,
             mean_wind_ned_mps: Vector3::new(-c, -s, 0.0) * cfg.wind_speed_mps,
+            last_wind_ned_mps: Vector3::zeros(),
+            gust_std_mps: g,
+            gps_fault: None,
+            held: None,
+            gps_reading: GpsReading {
+                fix: true,
+                pos_ned_m: Vector3::zeros(),
+                vel_ned_mps: Vector3::zeros(),
+            },
             gust: [
                 GaussMarkov::new(g, cfg.gust_tau_s, dt_s),
                 GaussMarkov::new(g, cfg.gust_tau_s, dt_s),
@@ -106,21 +156,92 @@ impl Disturbances {
     /// Advances the gusts one step and returns the wind, NED, m/s (zero when disabled).
     #[inline]
     pub fn wind_ned_mps(&mut self) -> Vector3<f64> {
-        if !self.on {
+        if !self.wind_on {
             return Vector3::zeros();
         }
         let r = &mut self.gust_rng;
         let gust =
             Vector3::new(self.gust[0].advance(r), self.gust[1].advance(r), self.gust[2].advance(r));
-        self.mean_wind_ned_mps + gust
+        self.last_wind_ned_mps = self.mean_wind_ned_mps + gust;
+        self.last_wind_ned_mps
     }
 
-    /// The sensed state for true state `truth` (GPS position/velocity, attitude, gyro), one step.
+    /// The wind of the last step (mean and gust), NED, m/s.
+    pub fn last_wind_ned_mps(&self) -> Vector3<f64> {
+        self.last_wind_ned_mps
+    }
+
+    /// The gust standard deviation (horizontal; vertical is half), m/s (0 without wind).
+    pub fn gust_std_mps(&self) -> f64 {
+        if self.wind_on { self.gust_std_mps } else { 0.0 }
+    }
+
+    /// Changes the wind now: mean `speed_mps` from `from_rad` (0 = from north), gusts of
+    /// standard deviation `gust_std_mps` (vertical half). No effect when the wind is off.
+    pub fn set_wind(&mut self, speed_mps: f64, from_rad: f64, gust_std_mps: f64) {
+        let (s, c) = from_rad.sin_cos();
+        self.mean_wind_ned_mps = Vector3::new(-c, -s, 0.0) * speed_mps;
+        self.gust_std_mps = gust_std_mps;
+        self.gust[0].set_std(gust_std_mps);
+        self.gust[1].set_std(gust_std_mps);
+        self.gust[2].set_std(0.5 * gust_std_mps);
+    }
+
+    /// Injects (`Some`) or clears (`None`) a GPS fault from the next sensing step on.
+    pub fn set_gps_fault(&mut self, fault: Option<GpsFault>) {
+        if fault.is_none() {
+            self.held = None;
+        }
+        self.gps_fault = fault;
+    }
+
+    /// The injected GPS fault, if any.
+    pub fn gps_fault(&self) -> Option<GpsFault> {
+        self.gps_fault
+    }
+
+    /// What the GPS receiver reported in the last sensing step.
+    pub fn gps_reading(&self) -> &GpsReading {
+        &self.gps_reading
+    }
+
+    /// The sensed state for true state `truth` (GPS position/velocity, attitude, gyro), one
+    /// step, with an injected GPS fault applied (see [`GpsFault`]).
     #[inline]
     pub fn sense(&mut self, truth: &RigidBodyState) -> RigidBodyState {
-        if !self.on {
-            return *truth;
+        let noisy = if self.on { self.noisy(truth) } else { *truth };
+        let Some(fault) = self.gps_fault else {
+            self.gps_reading = GpsReading {
+                fix: true,
+                pos_ned_m: noisy.pos_ned_m,
+                vel_ned_mps: noisy.vel_ned_mps,
+            };
+            return noisy;
+        };
+        let held = *self
+            .held
+            .get_or_insert(RigidBodyState { pos_ned_m: self.gps_reading.pos_ned_m, ..noisy });
+        self.gps_reading = match fault {
+            GpsFault::Off => {
+                GpsReading { fix: false, vel_ned_mps: Vector3::zeros(), ..self.gps_reading }
+            }
+            GpsFault::Stuck => GpsReading { fix: true, ..self.gps_reading },
+            GpsFault::Wrong => GpsReading {
+                fix: true,
+                pos_ned_m: noisy.pos_ned_m + Vector3::from(GPS_WRONG_OFFSET_NED_M),
+                vel_ned_mps: noisy.vel_ned_mps,
+            },
+        };
+        RigidBodyState {
+            pos_ned_m: Vector3::new(held.pos_ned_m.x, held.pos_ned_m.y, noisy.pos_ned_m.z),
+            vel_ned_mps: Vector3::new(0.0, 0.0, noisy.vel_ned_mps.z),
+            ..noisy
         }
+    }
+
+    /// The noisy sensed state for `truth` (disturbances on).
+    #[inline]
+    fn noisy(&mut self, truth: &RigidBodyState) -> RigidBodyState {
         let r = &mut self.gps_rng;
         let pos_err =
             Vector3::new(self.gps[0].advance(r), self.gps[1].advance(r), self.gps[2].advance(r));

@@ -26,7 +26,7 @@ pub mod rng;
 pub mod state;
 
 pub use airframe::{Airframe, RotorCoefficients};
-pub use disturbance::Disturbances;
+pub use disturbance::{Disturbances, GpsFault, GpsReading};
 pub use model::HeliModel;
 pub use physics_config::PhysicsConfig;
 pub use state::{Actuators, RigidBodyState};

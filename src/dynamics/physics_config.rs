@@ -1,4 +1,5 @@
-//! Physics settings: physics rate, seed and every disturbance (the `HSIM_*` parameters).
+//! Physics settings: physics rate, seed and every disturbance (the `HSIM_*` parameters and the
+//! wind, `SIM_WIND_SPD`, `SIM_WIND_DIR`, `SIM_WIND_TURB`).
 
 use super::param_lookup::{deg_or, value_or};
 
@@ -10,8 +11,12 @@ pub struct PhysicsConfig {
     pub physics_rate_hz: u32,
     /// Seed for every random stream.
     pub seed: u64,
-    /// Master switch: false disables every disturbance below.
+    /// Master switch: false disables every disturbance below (the wind too, unless
+    /// `wind_on` is set on its own, as smoothing does).
     pub disturbances_on: bool,
+    /// Whether the wind (mean and gusts) blows; follows `disturbances_on` when read from
+    /// parameters.
+    pub wind_on: bool,
     /// Mean wind speed, m/s.
     pub wind_speed_mps: f64,
     /// Direction the mean wind blows FROM, rad (0 = from north).
@@ -51,6 +56,7 @@ impl Default for PhysicsConfig {
             physics_rate_hz: 400,
             seed: 1,
             disturbances_on: true,
+            wind_on: true,
             wind_speed_mps: 3.0,
             wind_from_rad: 270f64.to_radians(),
             gust_std_mps: 1.0,
@@ -73,7 +79,7 @@ impl Default for PhysicsConfig {
 impl PhysicsConfig {
     /// The defaults with every disturbance off (hover and step tests, smoothing).
     pub fn calm() -> Self {
-        Self { disturbances_on: false, ..Self::default() }
+        Self { disturbances_on: false, wind_on: false, ..Self::default() }
     }
 
     /// Physics step in whole microseconds (at least 1).
@@ -86,7 +92,7 @@ impl PhysicsConfig {
         self.physics_step_us() as f64 * 1e-6
     }
 
-    /// Reads every `HSIM_*` parameter through `get`, falling back to [`PhysicsConfig::default`].
+    /// Reads every `HSIM_*` and `SIM_WIND_*` parameter through `get`, falling back to [`PhysicsConfig::default`].
     pub fn from_lookup(get: &dyn Fn(&str) -> Option<f64>) -> Self {
         let d = Self::default();
         let v = |n: &str, x: f64| value_or(get, n, x);
@@ -95,9 +101,10 @@ impl PhysicsConfig {
                 as u32,
             seed: v("HSIM_SEED", d.seed as f64).max(0.0) as u64,
             disturbances_on: v("HSIM_DIST_ON", 1.0) != 0.0,
-            wind_speed_mps: v("HSIM_WIND_SPD", d.wind_speed_mps),
-            wind_from_rad: deg_or(get, "HSIM_WIND_DIR", d.wind_from_rad),
-            gust_std_mps: v("HSIM_GUST_STD", d.gust_std_mps),
+            wind_on: v("HSIM_DIST_ON", 1.0) != 0.0,
+            wind_speed_mps: v("SIM_WIND_SPD", d.wind_speed_mps),
+            wind_from_rad: deg_or(get, "SIM_WIND_DIR", d.wind_from_rad),
+            gust_std_mps: v("SIM_WIND_TURB", d.gust_std_mps),
             gust_tau_s: v("HSIM_GUST_TAU", d.gust_tau_s),
             gps_pos_std_m: v("HSIM_GPS_STD", d.gps_pos_std_m),
             gps_tau_s: v("HSIM_GPS_TAU", d.gps_tau_s),

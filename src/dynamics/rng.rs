@@ -61,6 +61,12 @@ impl GaussMarkov {
         Self { decay, drive: std * (1.0 - decay * decay).sqrt(), value: 0.0 }
     }
 
+    /// Changes the stationary standard deviation to `std` (the current value is kept and
+    /// relaxes to the new spread within the correlation time).
+    pub fn set_std(&mut self, std: f64) {
+        self.drive = std * (1.0 - self.decay * self.decay).sqrt();
+    }
+
     /// Advances one step using `stream`.
     #[inline]
     pub fn advance(&mut self, stream: &mut NoiseStream) -> f64 {

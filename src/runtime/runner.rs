@@ -268,6 +268,9 @@ impl Runner {
     /// Encodes (signed where a key is set) and sends one message; `record` puts it in the tlog
     /// (a message sent to every link is recorded once).
     fn send(&mut self, link: usize, payload: &Payload, class: Class, to: Target, record: bool) {
+        if !self.world.sends_on(LinkId(link as u8)) {
+            return;
+        }
         let (Some(enc), Some(l)) = (self.encoders.get_mut(link), self.links.get_mut(link)) else {
             return;
         };

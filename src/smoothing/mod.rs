@@ -67,12 +67,52 @@ pub enum SmoothError {
     Sim(#[from] crate::vehicle::helicopter::StepError),
 }
 
-/// Smooths `path` with `airframe` and `gains` at time step `step_s` (seconds).
+/// The wind a smoothing run flies in: the mean wind and seeded gusts of the disturbance model
+/// (no sensor noise, no actuator bias). The default is calm.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SmoothWind {
+    /// Mean wind speed, m/s (`SIM_WIND_SPD`).
+    pub speed_mps: f64,
+    /// Direction the wind comes from, rad, 0 = from north (`SIM_WIND_DIR`).
+    pub from_rad: f64,
+    /// Gust standard deviation, m/s (`SIM_WIND_TURB`).
+    pub gust_std_mps: f64,
+    /// Seed of the gusts (`HSIM_SEED`).
+    pub seed: u64,
+}
+
+impl SmoothWind {
+    /// The wind of `physics` (calm when its wind is off).
+    pub fn of(physics: &PhysicsConfig) -> Self {
+        if !physics.wind_on {
+            return Self::default();
+        }
+        Self {
+            speed_mps: physics.wind_speed_mps,
+            from_rad: physics.wind_from_rad,
+            gust_std_mps: physics.gust_std_mps,
+            seed: physics.seed,
+        }
+    }
+}
+
+/// Smooths `path` with `airframe` and `gains` at time step `step_s` (seconds), in calm air.
 pub fn smooth(
     path: &RefPath,
     airframe: &Airframe,
     gains: &Gains,
     step_s: f64,
+) -> Result<SmoothResult, SmoothError> {
+    smooth_in_wind(path, airframe, gains, step_s, &SmoothWind::default())
+}
+
+/// Smooths `path` as [`smooth`] does, in `wind`.
+pub fn smooth_in_wind(
+    path: &RefPath,
+    airframe: &Airframe,
+    gains: &Gains,
+    step_s: f64,
+    wind: &SmoothWind,
 ) -> Result<SmoothResult, SmoothError> {
     if !(step_s > 0.0 && step_s <= 0.2) {
         return Err(SmoothError::BadStep { step_s });
@@ -80,10 +120,14 @@ pub fn smooth(
     let step_us = (step_s * 1e6).round() as u64;
     let cfg = PhysicsConfig {
         physics_rate_hz: (1e6 / step_us as f64).round().max(1.0) as u32,
+        wind_on: wind.speed_mps > 0.0 || wind.gust_std_mps > 0.0,
+        wind_speed_mps: wind.speed_mps,
+        wind_from_rad: wind.from_rad,
+        gust_std_mps: wind.gust_std_mps,
         ..PhysicsConfig::calm()
     };
     let start = path.points()[0].pos_ned_m;
-    let mut sim = Helicopter::new(*airframe, *gains, cfg, 0, start);
+    let mut sim = Helicopter::new(*airframe, *gains, cfg, wind.seed, start);
     sim.spin_up();
     let cmd = Directive::FollowPath { path, start: SimTime::ZERO };
     let limit_s = 2.0 * path.duration_s() + 120.0;

@@ -35,7 +35,64 @@ pub fn encode(stream: Stream, v: &Snapshot<'_>, now: SimTime) -> MavMessage {
         Stream::VfrHud => vfr_hud(v),
         Stream::BatteryStatus => battery_status(v),
         Stream::MissionCurrent => mission_current(v),
+        Stream::WindCov => wind_cov(v, now),
     }
+}
+
+/// SYS_STATUS bits an injected failure makes unhealthy: the GPS (and the pre-arm check, as
+/// PX4 cannot arm without a position), the barometer, the battery monitor when off.
+fn unhealthy_bits(v: &Snapshot<'_>) -> u32 {
+    use crate::vehicle::failures::BatteryFault;
+    let f = v.failures();
+    let mut bits = 0;
+    if f.gps.is_some() {
+        bits |= MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_GPS.bits()
+            | MavSysStatusSensor::MAV_SYS_STATUS_PREARM_CHECK.bits();
+    }
+    if f.baro.is_some() {
+        bits |= MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_ABSOLUTE_PRESSURE.bits();
+    }
+    if f.battery == Some(BatteryFault::Off) {
+        bits |= MavSysStatusSensor::MAV_SYS_STATUS_SENSOR_BATTERY.bits();
+    }
+    bits
+}
+
+/// What the battery monitor reads: (voltage V, current A, remaining 0..1), None when it is off.
+fn battery_reading(v: &Snapshot<'_>) -> Option<(f64, f64, f64)> {
+    use crate::vehicle::failures::{
+        BATTERY_WRONG_REMAINING_FACTOR, BATTERY_WRONG_VOLTAGE_FACTOR, BatteryFault,
+    };
+    let (volt, amp, rem) =
+        (v.battery_voltage_v(), v.battery_current_a(), v.battery_remaining_frac());
+    match v.failures().battery {
+        None => Some((volt, amp, rem)),
+        Some(BatteryFault::Off) => None,
+        Some(BatteryFault::Wrong) => {
+            Some((volt * BATTERY_WRONG_VOLTAGE_FACTOR, amp, rem * BATTERY_WRONG_REMAINING_FACTOR))
+        }
+    }
+}
+
+fn pct(frac: f64) -> i8 {
+    (frac * 100.0).round().clamp(0.0, 100.0) as i8
+}
+
+/// WIND_COV: the wind the vehicle flies in (mean and gust of the last physics step), its
+/// variance from the gust spread, at the vehicle's altitude.
+fn wind_cov(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
+    let (w, gust) = v.wind();
+    MavMessage::WIND_COV(WIND_COV_DATA {
+        time_usec: now.as_micros(),
+        wind_x: w.x as f32,
+        wind_y: w.y as f32,
+        wind_z: w.z as f32,
+        var_horiz: (2.0 * gust * gust) as f32,
+        var_vert: (0.25 * gust * gust) as f32,
+        wind_alt: geo_now(v).alt_amsl_m as f32,
+        horiz_accuracy: 0.0,
+        vert_accuracy: 0.0,
+    })
 }
 
 /// HEARTBEAT with PX4 base/custom mode (checklist §9).
@@ -70,28 +127,27 @@ fn sys_status(v: &Snapshot<'_>) -> MavMessage {
     let sensors = MavSysStatusSensor::from_bits_truncate(SENSORS_OK);
     let fence = MavSysStatusSensor::from_bits_truncate(SENSOR_GEOFENCE);
     let used = if v.fence_stored() { sensors | fence } else { sensors };
+    let health =
+        MavSysStatusSensor::from_bits_truncate((sensors | fence).bits() & !unhealthy_bits(v));
+    let battery = battery_reading(v);
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
         onboard_control_sensors_present: used,
         onboard_control_sensors_enabled: used,
-        onboard_control_sensors_health: sensors | fence,
+        onboard_control_sensors_health: health,
         load: 0,
-        voltage_battery: v_to_mv(v.battery_voltage_v()),
-        current_battery: a_to_ca(v.battery_current_a()),
+        voltage_battery: battery.map_or(u16::MAX, |b| v_to_mv(b.0)),
+        current_battery: battery.map_or(-1, |b| a_to_ca(b.1)),
         drop_rate_comm: 0,
         errors_comm: 0,
         errors_count1: 0,
         errors_count2: 0,
         errors_count3: 0,
         errors_count4: 0,
-        battery_remaining: battery_pct(v),
+        battery_remaining: battery.map_or(-1, |b| pct(b.2)),
         onboard_control_sensors_present_extended: MavSysStatusSensorExtended::empty(),
         onboard_control_sensors_enabled_extended: MavSysStatusSensorExtended::empty(),
         onboard_control_sensors_health_extended: MavSysStatusSensorExtended::empty(),
     })
-}
-
-fn battery_pct(v: &Snapshot<'_>) -> i8 {
-    (v.battery_remaining_frac() * 100.0).round().clamp(0.0, 100.0) as i8
 }
 
 fn extended_sys_state(v: &Snapshot<'_>) -> MavMessage {
@@ -114,20 +170,29 @@ fn ground_speed_mps(v: &Snapshot<'_>) -> f64 {
     v.vel_ned_mps().x.hypot(v.vel_ned_mps().y)
 }
 
+/// GPS_RAW_INT: what the receiver reports (with an injected GPS fault: no fix, a frozen or a
+/// wrong position), not the estimate.
 fn gps_raw_int(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
-    let p = geo_now(v);
-    let cog = v.vel_ned_mps().y.atan2(v.vel_ned_mps().x);
+    let gps = v.gps_reading();
+    let p = crate::geo::LocalFrame::new(v.home()).to_geo(gps.pos_ned_m);
+    let speed = gps.vel_ned_mps.x.hypot(gps.vel_ned_mps.y);
+    let cog = gps.vel_ned_mps.y.atan2(gps.vel_ned_mps.x);
+    let (fix_type, sats, eph, epv) = if gps.fix {
+        (GpsFixType::GPS_FIX_TYPE_3D_FIX, 12, 80, 120)
+    } else {
+        (GpsFixType::GPS_FIX_TYPE_NO_FIX, 0, u16::MAX, u16::MAX)
+    };
     MavMessage::GPS_RAW_INT(GPS_RAW_INT_DATA {
         time_usec: now.as_micros(),
         lat: deg_to_e7(p.lat_deg),
         lon: deg_to_e7(p.lon_deg),
         alt: m_to_mm(p.alt_amsl_m),
-        eph: 80,
-        epv: 120,
-        vel: mps_to_cmps_u16(ground_speed_mps(v)),
-        cog: if ground_speed_mps(v) > 0.2 { rad_to_cdeg_heading(cog) } else { u16::MAX },
-        fix_type: GpsFixType::GPS_FIX_TYPE_3D_FIX,
-        satellites_visible: 12,
+        eph,
+        epv,
+        vel: mps_to_cmps_u16(speed),
+        cog: if speed > 0.2 { rad_to_cdeg_heading(cog) } else { u16::MAX },
+        fix_type,
+        satellites_visible: sats,
         alt_ellipsoid: m_to_mm(p.alt_amsl_m),
         h_acc: 500,
         v_acc: 800,
@@ -222,18 +287,23 @@ fn vfr_hud(v: &Snapshot<'_>) -> MavMessage {
 }
 
 fn battery_status(v: &Snapshot<'_>) -> MavMessage {
+    let battery = battery_reading(v);
     let mut voltages = [u16::MAX; 10];
-    voltages[0] = v_to_mv(v.battery_voltage_v());
+    voltages[0] = battery.map_or(u16::MAX, |b| v_to_mv(b.0));
     MavMessage::BATTERY_STATUS(BATTERY_STATUS_DATA {
-        current_consumed: v.battery_consumed_mah().round() as i32,
+        current_consumed: if battery.is_some() {
+            v.battery_consumed_mah().round() as i32
+        } else {
+            -1
+        },
         energy_consumed: -1,
         temperature: i16::MAX,
         voltages,
-        current_battery: a_to_ca(v.battery_current_a()),
+        current_battery: battery.map_or(-1, |b| a_to_ca(b.1)),
         id: 0,
         battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
         mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
-        battery_remaining: battery_pct(v),
+        battery_remaining: battery.map_or(-1, |b| pct(b.2)),
         time_remaining: 0,
         charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
         voltages_ext: [0; 4],

@@ -47,7 +47,7 @@ pub fn min_interval(s: Stream) -> SimDuration {
         Heartbeat => HEARTBEAT_INTERVAL,
         Attitude | AttitudeQuaternion | GlobalPositionInt | LocalPositionNed | GpsRawInt
         | VfrHud => FAST_FLOOR,
-        SysStatus | ExtendedSysState | MissionCurrent | HomePosition | BatteryStatus => {
+        SysStatus | ExtendedSysState | MissionCurrent | HomePosition | BatteryStatus | WindCov => {
             STATUS_FLOOR
         }
     }

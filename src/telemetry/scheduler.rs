@@ -27,6 +27,8 @@ pub enum Stream {
     MissionCurrent,
     /// VFR_HUD (74).
     VfrHud,
+    /// WIND_COV (231).
+    WindCov,
     /// BATTERY_STATUS (147).
     BatteryStatus,
     /// HOME_POSITION (242).
@@ -36,7 +38,7 @@ pub enum Stream {
 }
 
 /// Every stream, in a fixed order (the order due messages are emitted in).
-pub const ALL_STREAMS: [Stream; 12] = [
+pub const ALL_STREAMS: [Stream; 13] = [
     Stream::Heartbeat,
     Stream::SysStatus,
     Stream::ExtendedSysState,
@@ -49,6 +51,7 @@ pub const ALL_STREAMS: [Stream; 12] = [
     Stream::VfrHud,
     Stream::BatteryStatus,
     Stream::MissionCurrent,
+    Stream::WindCov,
 ];
 
 impl Stream {
@@ -64,6 +67,7 @@ impl Stream {
             Stream::GlobalPositionInt => 33,
             Stream::MissionCurrent => 42,
             Stream::VfrHud => 74,
+            Stream::WindCov => 231,
             Stream::BatteryStatus => 147,
             Stream::HomePosition => 242,
             Stream::ExtendedSysState => 245,
@@ -94,7 +98,7 @@ pub fn default_rate_hz(profile: LinkProfile, s: Stream) -> f64 {
     use Stream::*;
     match (profile, s) {
         (_, Heartbeat) | (_, MissionCurrent) => 1.0,
-        (_, HomePosition) | (_, BatteryStatus) => 0.5,
+        (_, HomePosition) | (_, BatteryStatus) | (_, WindCov) => 0.5,
         (LinkProfile::Normal, SysStatus | ExtendedSysState | GpsRawInt) => 1.0,
         (LinkProfile::Normal, GlobalPositionInt | LocalPositionNed) => 5.0,
         (LinkProfile::Normal, Attitude) => 15.0,

@@ -79,6 +79,10 @@ impl VehicleConfig {
     pub fn helicopter_differs(&self, other: &Self) -> bool {
         let mut physics = other.physics;
         physics.smoothing_step_s = self.physics.smoothing_step_s;
+        // The wind applies at once (`Vehicle::apply_params`), never waiting for the ground.
+        physics.wind_speed_mps = self.physics.wind_speed_mps;
+        physics.wind_from_rad = self.physics.wind_from_rad;
+        physics.gust_std_mps = self.physics.gust_std_mps;
         self.airframe != other.airframe || self.gains != other.gains || self.physics != physics
     }
 

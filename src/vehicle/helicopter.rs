@@ -9,7 +9,8 @@
 
 use crate::control::{CascadeController, ControlError, Gains, Setpoint};
 use crate::dynamics::{
-    Actuators, Airframe, Disturbances, HeliModel, PhysicsConfig, RigidBodyState,
+    Actuators, Airframe, Disturbances, GpsFault, GpsReading, HeliModel, PhysicsConfig,
+    RigidBodyState,
 };
 use crate::guidance::follower::{PathFollower, PathStatus, hold_setpoint};
 use crate::guidance::{Directive, TrackTarget};
@@ -33,6 +34,16 @@ pub struct GuidanceProgress {
     pub touched_down: bool,
 }
 
+/// Injected rotor failures, applied to what reaches the rotors (after bias and delay), so the
+/// model produces the fall or the spin.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RotorFaults {
+    /// The main rotor's drive is off: the rotor spools down (no autorotation is modelled).
+    pub main_off: bool,
+    /// The tail rotor gives no thrust: nothing balances the main rotor's torque.
+    pub tail_off: bool,
+}
+
 /// A helicopter in closed loop (model, disturbances, controllers, guidance).
 #[derive(Debug, Clone)]
 pub struct Helicopter {
@@ -48,6 +59,7 @@ pub struct Helicopter {
     mode_key: (u8, u64, usize),
     yaw_hold_rad: f64,
     touched_down: bool,
+    rotor_faults: RotorFaults,
 }
 
 impl Helicopter {
@@ -81,6 +93,7 @@ impl Helicopter {
             mode_key: (u8::MAX, 0, 0),
             yaw_hold_rad: 0.0,
             touched_down: false,
+            rotor_faults: RotorFaults::default(),
         }
     }
 
@@ -154,6 +167,12 @@ impl Helicopter {
             None => self.fixed_actuators(cmd),
         };
         self.applied = self.dist.actuate(&act);
+        if self.rotor_faults.main_off {
+            self.applied.rotor_on = false;
+        }
+        if self.rotor_faults.tail_off {
+            self.applied.tail = 0.0;
+        }
         let wind = self.dist.wind_ned_mps();
         self.model.step(&self.applied, &wind, self.dt_s);
         if matches!(cmd, Directive::Land { .. }) && self.model.on_ground() {
@@ -231,6 +250,36 @@ impl Helicopter {
                 ..Actuators::default()
             },
         }
+    }
+
+    /// Injects or clears rotor failures from the next physics step on.
+    pub fn set_rotor_faults(&mut self, faults: RotorFaults) {
+        self.rotor_faults = faults;
+    }
+
+    /// The injected rotor failures.
+    pub fn rotor_faults(&self) -> RotorFaults {
+        self.rotor_faults
+    }
+
+    /// Injects or clears a GPS fault from the next physics step on.
+    pub fn set_gps_fault(&mut self, fault: Option<GpsFault>) {
+        self.dist.set_gps_fault(fault);
+    }
+
+    /// What the GPS receiver reported in the last step.
+    pub fn gps_reading(&self) -> &GpsReading {
+        self.dist.gps_reading()
+    }
+
+    /// Changes the wind now (see [`Disturbances::set_wind`]).
+    pub fn set_wind(&mut self, speed_mps: f64, from_rad: f64, gust_std_mps: f64) {
+        self.dist.set_wind(speed_mps, from_rad, gust_std_mps);
+    }
+
+    /// The wind of the last step, NED, m/s, and its gust standard deviation, m/s.
+    pub fn wind(&self) -> (Vector3<f64>, f64) {
+        (self.dist.last_wind_ned_mps(), self.dist.gust_std_mps())
     }
 
     /// The true state.

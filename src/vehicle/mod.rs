@@ -13,6 +13,7 @@ pub mod commander;
 pub mod config;
 pub mod external;
 pub mod failsafe;
+pub mod failures;
 pub mod helicopter;
 pub mod modes;
 pub mod planning;
@@ -111,6 +112,8 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// Injected failures (MAV_CMD_INJECT_FAILURE).
+    failures: failures::Failures,
 }
 
 impl Vehicle {
@@ -141,6 +144,7 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            failures: failures::Failures::default(),
         }
     }
 
@@ -151,10 +155,18 @@ impl Vehicle {
     pub fn apply_params(&mut self, params: &crate::params::ParamStore) -> bool {
         let new = VehicleConfig::from_params(params);
         let waits = new.helicopter_differs(&self.cfg);
+        let p = new.physics;
+        self.heli.set_wind(p.wind_speed_mps, p.wind_from_rad, p.gust_std_mps);
+        let physics = crate::dynamics::PhysicsConfig {
+            wind_speed_mps: p.wind_speed_mps,
+            wind_from_rad: p.wind_from_rad,
+            gust_std_mps: p.gust_std_mps,
+            ..self.cfg.physics
+        };
         self.cfg = VehicleConfig {
             airframe: self.cfg.airframe,
             gains: self.cfg.gains,
-            physics: self.cfg.physics,
+            physics,
             ..new.clone()
         };
         self.pending_cfg = waits.then_some(new);
@@ -180,6 +192,7 @@ impl Vehicle {
         self.cfg.airframe = cfg.airframe;
         self.cfg.gains = cfg.gains;
         self.cfg.physics = cfg.physics;
+        self.reapply_failures();
         self.hold_here();
     }
 
@@ -193,6 +206,8 @@ impl Vehicle {
         self.now = now;
         // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
         self.fly_physics(from, now, &mut events);
+        // 1b. reactions to injected failures (position estimate lost: land).
+        self.failure_reactions(missions, now, &mut events);
         // 2. the script judges the new state: items current and reached, ops done.
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.

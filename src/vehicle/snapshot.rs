@@ -119,4 +119,20 @@ impl<'a> Snapshot<'a> {
     pub fn yaw_rad(&self) -> f64 {
         self.att_frd_to_ned().euler_angles().2
     }
+
+    /// The failures injected now.
+    pub fn failures(&self) -> &super::failures::Failures {
+        self.vehicle.failures()
+    }
+
+    /// What the GPS receiver reports (differs from the estimate under a GPS fault).
+    pub fn gps_reading(&self) -> &crate::dynamics::GpsReading {
+        self.vehicle.helicopter().gps_reading()
+    }
+
+    /// The wind the vehicle flies in (last physics step), NED, m/s, and the gust standard
+    /// deviation, m/s.
+    pub fn wind(&self) -> (Vector3<f64>, f64) {
+        self.vehicle.helicopter().wind()
+    }
 }

@@ -30,6 +30,7 @@ mod id {
     pub const MISSION_START: u16 = 300;
     pub const COMPONENT_ARM_DISARM: u16 = 400;
     pub const GET_HOME_POSITION: u16 = 410;
+    pub const INJECT_FAILURE: u16 = 420;
     pub const GET_MESSAGE_INTERVAL: u16 = 510;
     pub const SET_MESSAGE_INTERVAL: u16 = 511;
     pub const REQUEST_MESSAGE: u16 = 512;
@@ -130,6 +131,7 @@ impl World {
             id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
             id::DO_REPOSITION => self.reposition(req, now, out),
             id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
+            id::INJECT_FAILURE => self.inject_failure(req, now, out),
             id::PREFLIGHT_REBOOT_SHUTDOWN => {
                 self.say(
                     Severity::Warning,
@@ -346,6 +348,51 @@ impl World {
         };
         let r = self.vehicle.change_speed(v, &self.missions, now);
         self.verdict(r, out)
+    }
+
+    /// MAV_CMD_INJECT_FAILURE: param1 FAILURE_UNIT, param2 FAILURE_TYPE, param3 instance.
+    /// DENIED while SYS_FAILURE_EN is 0; UNSUPPORTED (with a STATUSTEXT naming the unit and
+    /// type) for what is not simulated (vehicle/failures.rs).
+    fn inject_failure(
+        &mut self,
+        req: &CommandRequest,
+        now: SimTime,
+        out: &mut Vec<Outbound>,
+    ) -> Verdict {
+        if self.params.get_i32("SYS_FAILURE_EN") != Some(1) {
+            let text = "Failure injection disabled: set SYS_FAILURE_EN to 1 first";
+            self.say(Severity::Critical, text, out);
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        }
+        let whole = |p: Option<f32>| match p {
+            Some(v) if (0.0..65536.0).contains(&v) && v.fract() == 0.0 => Some(v as u32),
+            None => Some(0),
+            _ => None,
+        };
+        let (Some(unit), Some(kind), Some(instance)) =
+            (whole(req.param(1)), whole(req.param(2)), whole(req.param(3)))
+        else {
+            let text = format!(
+                "Failure injection: unit {:?}, type {:?}, instance {:?} must be whole numbers",
+                req.param(1),
+                req.param(2),
+                req.param(3)
+            );
+            self.say(Severity::Critical, &text, out);
+            return Verdict::with(MavResult::MAV_RESULT_DENIED);
+        };
+        match self.vehicle.inject_failure(unit, kind, instance, now) {
+            Ok(events) => {
+                // A restored link sends at once (this ACK too); a silenced one after it.
+                self.links_silenced &= self.vehicle.failures().links_off;
+                self.apply_vehicle_events(events, out);
+                Verdict::accepted()
+            }
+            Err(why) => {
+                self.say(Severity::Warning, &why.0, out);
+                Verdict::with(MavResult::MAV_RESULT_UNSUPPORTED)
+            }
+        }
     }
 
     /// ACCEPTED with the vehicle's events sent, or DENIED with its reason as a STATUSTEXT.

@@ -74,6 +74,9 @@ pub struct World {
     plan_waits: planning::PlanWaits,
     /// The id of the last chunked STATUSTEXT.
     statustext_id: u16,
+    /// Links the vehicle does not send on (injected MAVLink signal failure), bit n = link n;
+    /// follows the vehicle's failures at each `advance`, and at once when restored.
+    links_silenced: u32,
     /// MAVLink 2 signing: the receive gate, SETUP_SIGNING, outgoing signatures.
     signing: signing::Signing,
 }
@@ -97,6 +100,7 @@ impl World {
             handling_peer: PeerRef::UNKNOWN,
             plan_waits: planning::PlanWaits::default(),
             statustext_id: 0,
+            links_silenced: 0,
             signing: signing::Signing::default(),
         }
     }
@@ -105,6 +109,12 @@ impl World {
     pub fn with_sink(mut self, sink: Box<dyn sink::StateSink>) -> Self {
         self.sink = sink;
         self
+    }
+
+    /// Whether the vehicle sends on `link` (false while an injected MAVLink signal failure
+    /// silences it; it still receives). The runtime drops what would go out on it.
+    pub fn sends_on(&self, link: LinkId) -> bool {
+        link.0 >= 32 || self.links_silenced & (1 << link.0) == 0
     }
 
     /// The vehicle's identity.
@@ -357,6 +367,7 @@ impl World {
     /// retries due by `now` follow. How often telemetry is asked for never changes how the
     /// vehicle steps.
     pub fn advance(&mut self, now: SimTime, out: &mut Vec<Outbound>) {
+        self.links_silenced = self.vehicle.failures().links_off;
         while self.vehicle.now() + LOGIC_TICK <= now {
             let t = self.vehicle.now() + LOGIC_TICK;
             let events = self.vehicle.tick(t, &self.missions);
