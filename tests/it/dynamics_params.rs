@@ -64,7 +64,11 @@ fn control_defaults_match_toml_and_every_name_is_read() {
 
 #[test]
 fn sim_defaults_match_toml_and_every_name_is_read() {
-    let toml = toml_defaults("sim.toml");
+    // The wind (SIM_WIND_*) is declared beside failure injection in failure.toml.
+    let mut toml = toml_defaults("sim.toml");
+    toml.extend(
+        toml_defaults("failure.toml").into_iter().filter(|(n, _)| n.starts_with("SIM_WIND")),
+    );
     let (s, asked) = build(&toml, PhysicsConfig::from_lookup);
     assert_eq!(s, PhysicsConfig::default());
     assert_eq!(asked, toml.keys().cloned().collect());

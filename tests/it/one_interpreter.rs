@@ -12,7 +12,7 @@ use hexpilot::protocol::MavId;
 use hexpilot::protocol::codec::Decoded;
 use hexpilot::protocol::command::command_long;
 use hexpilot::protocol::mission_wire::item_reply;
-use hexpilot::smoothing::smooth;
+use hexpilot::smoothing::{SmoothWind, smooth_in_wind};
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::SimDuration;
 use hexpilot::vehicle::config::VehicleConfig;
@@ -119,7 +119,9 @@ fn check_smooth_cli(file: &Path, route: &Route, frame: &LocalFrame, cfg: &Vehicl
     let (plan, ends) = route_plan(route, frame, cfg.planner.vz_mps).expect("plan");
     let (path, _) = ref_path(&plan, route.start_ned_m, &ends).expect("path");
     let step_s = params().get_f64("HSIM_SMOOTH_DT").expect("HSIM_SMOOTH_DT");
-    let r = smooth(&path, &cfg.airframe, &cfg.gains, step_s).expect("smooths");
+    // `hexpilot smooth` flies in the SIM_WIND_* wind of its parameters.
+    let wind = SmoothWind::of(&cfg.physics);
+    let r = smooth_in_wind(&path, &cfg.airframe, &cfg.gains, step_s, &wind).expect("smooths");
     close(r.duration_s, &v["stats"]["duration_s"], "smooth duration_s");
     close(r.max_cross_track_m, &v["stats"]["max_cross_track_m"], "smooth max_cross_track_m");
 }

@@ -100,8 +100,10 @@ fn other_value(m: &ParamMeta) -> ParamValue {
 
 /// Parameters read at each upload, by the mission service or by the link's signing gate, not
 /// part of the vehicle config: their effect is checked through behaviour below (missions) and
-/// in `tests/it/signing_world.rs` (MAV_SIGN_CFG applies from the next frame).
-const UPLOAD_PARAMS: [&str; 4] = ["MIS_ITEMS_MAX", "MIS_DIST_1WP", "MIS_DIST_WPS", "MAV_SIGN_CFG"];
+/// in `tests/it/signing_world.rs` (MAV_SIGN_CFG applies from the next frame); SYS_FAILURE_EN
+/// is read by each MAV_CMD_INJECT_FAILURE (`tests/it/failure_injection.rs`).
+const UPLOAD_PARAMS: [&str; 5] =
+    ["MIS_ITEMS_MAX", "MIS_DIST_1WP", "MIS_DIST_WPS", "MAV_SIGN_CFG", "SYS_FAILURE_EN"];
 
 #[test]
 fn every_parameter_applies_at_once_or_says_when() {
