@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Benchmark (not a test; `make bench`): achieved speedup of `hexpilot fly --speedup max` on
-every example mission (telemetry encoded as on a link), and the CPU one vehicle uses at
-`--speedup 1` with the default streams. Prints a markdown snippet for docs/benchmarks.md."""
+every example mission (telemetry encoded as on a link), with the default disturbances and with
+every failure model turned up (STORMY: 10 m/s wind, GPS glitches 60/h, all sensor noise and
+actuator bias/delay on), and the CPU one vehicle uses at `--speedup 1` with the default
+streams. Prints a markdown snippet for docs/benchmarks.md."""
 import datetime
 import json
 import os
@@ -14,6 +16,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(os.environ.get("HEXPILOT_BIN", ROOT / "target" / "release" / "hexpilot"))
 RUNS = 5
+# Every disturbance model on, turned up: the wind over the command line, the rest by file.
+STORMY_ARGS = ["--wind", "10,270"]
+STORMY_PARAMS = "1\t1\tHSIM_GLITCH_PH\t60\t9\n1\t1\tHSIM_DIST_ON\t1\t6\n"
 
 
 def machine() -> str:
@@ -25,12 +30,17 @@ def machine() -> str:
     return f"{os.cpu_count()} CPUs, {model}, load {os.getloadavg()[0]:.1f}"
 
 
-def fly_speedups(mission: Path) -> tuple[float, float, float]:
+def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, float]:
     speeds, sim_s = [], 0.0
     with tempfile.TemporaryDirectory() as d:
         rep = Path(d) / "r.json"
+        extra = []
+        if stormy:
+            (Path(d) / "stormy.params").write_text(STORMY_PARAMS)
+            extra = STORMY_ARGS + ["--params", str(Path(d) / "stormy.params")]
         for _ in range(RUNS):
-            subprocess.run([BIN, "fly", mission, "--report", rep], check=True, capture_output=True, cwd=ROOT)
+            subprocess.run([BIN, "fly", mission, "--report", rep, *extra], check=True,
+                           capture_output=True, cwd=ROOT)
             r = json.loads(rep.read_text())
             speeds.append(r["speedup"])
             sim_s = r["sim_s"]
@@ -58,11 +68,13 @@ def idle_cpu_percent(seconds: float = 30.0) -> float:
 def main() -> None:
     missions = sorted(p for p in (ROOT / "examples").iterdir() if p.suffix in (".plan", ".waypoints"))
     print(f"### Flight benchmarks — {datetime.date.today()} — {machine()}\n")
-    print("| mission | simulated | median speedup | min speedup |")
-    print("|---|---|---|---|")
+    print("| mission | simulated | median speedup | min speedup | stormy simulated | stormy median | stormy min |")
+    print("|---|---|---|---|---|---|---|")
     for m in missions:
         med, lo, sim_s = fly_speedups(m)
-        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× |")
+        smed, slo, ssim_s = fly_speedups(m, stormy=True)
+        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× "
+              f"| {ssim_s:.0f} s | {smed:,.0f}× | {slo:,.0f}× |")
     cpu = idle_cpu_percent()
     print(f"\nOne vehicle at `--speedup 1`, default streams on both links, 30 s: **{cpu:.2f} % of a core**.")
     sys.stdout.flush()
