@@ -1,6 +1,6 @@
 """Failure injection and wind over real UDP (docs/protocol.md, "Failure injection and wind").
 
-MAVSDK's failure plugin: refused while SYS_FAILURE_EN is 0; enabled over MAVSDK's param plugin,
+MAVSDK's failure plugin: refused while SYS_FAILURE_EN is 0 (MAVSDK reads the parameter); enabled over MAVSDK's param plugin,
 GPS off injected in flight turns MAVSDK's global-position health off, the vehicle lands without
 position control (flight mode LAND) and disarms on the ground; FAILURE_TYPE_OK makes the health
 good again. `hexpilot fly --wind SPD,DIR` flies a mission in the given wind and refuses a bad
@@ -38,9 +38,15 @@ def test_mavsdk_gps_off_in_flight_lands_and_ok_restores(flight_vehicle, mavsdk_f
     with pytest.raises(FailureError) as refused:
         bounded(failure.inject, FailureUnit.SENSOR_GPS, FailureType.OFF, 0, timeout_s=10,
                 what="inject while disabled")
-    assert refused.value.result == FailureResult.DENIED, str(refused.value)
+    # MAVSDK reads SYS_FAILURE_EN itself and answers DISABLED without sending; a client that
+    # sends anyway gets DENIED (tests/it/failure_injection.rs).
+    assert refused.value.result in (FailureResult.DISABLED, FailureResult.DENIED), \
+        str(refused.value)
 
     bounded(param.set_param_int, "SYS_FAILURE_EN", 1, timeout_s=10, what="set SYS_FAILURE_EN")
+    # MAVSDK's failure plugin reads SYS_FAILURE_EN when it starts: a new one sees the 1.
+    failure.destroy()
+    failure = Failure(system)
     bounded(action.set_takeoff_altitude, 12.0, timeout_s=10, what="set_takeoff_altitude")
     bounded(action.arm, timeout_s=10, what="arm")
     bounded(action.takeoff, timeout_s=10, what="takeoff")

@@ -177,7 +177,7 @@ impl Vehicle {
 
     /// Injects (or with FAILURE_TYPE_OK restores) `kind` on `unit`, `instance` (MAVLink numbers,
     /// as MAV_CMD_INJECT_FAILURE params 1–3) at `now`: says it as PX4 logs it and logs the
-    /// incident. Reactions follow in the next ticks ([`Vehicle::failure_reactions`]).
+    /// incident. Reactions follow in the next ticks (position lost: the PositionLost failsafe).
     ///
     /// # Errors
     /// [`Unsupported`] for a unit, type or instance that is not simulated (nothing changes).

@@ -120,3 +120,42 @@ fn the_wind_parameters_need_no_landing() {
     assert!(!said, "no 'applies after disarm' notice for the wind");
     assert_eq!(w.vehicle().config().physics.wind_speed_mps, 5.0);
 }
+
+/// Take-off at home, 300 m north at 40 m, stop there (a path for the smoothing run).
+fn north_path() -> hexpilot::guidance::RefPath {
+    use hexpilot::guidance::{ProfileSpec, trapezoid_path};
+    use nalgebra::Vector3;
+    let c = vec![Vector3::zeros(), Vector3::new(0.0, 0.0, -40.0), Vector3::new(300.0, 0.0, -40.0)];
+    let spec = ProfileSpec {
+        cruise_mps: 12.0,
+        vertical_mps: 2.5,
+        accel_mps2: 1.0,
+        spacing_m: 20.0,
+        acceptance_m: 3.0,
+    };
+    trapezoid_path(&c, &[0.0, 0.0, 0.0], &spec).expect("valid path")
+}
+
+#[test]
+fn smoothing_flies_in_the_wind_seeded() {
+    use hexpilot::control::Gains;
+    use hexpilot::dynamics::Airframe;
+    use hexpilot::smoothing::{SmoothWind, smooth, smooth_in_wind};
+    let (path, af, gains) = (north_path(), Airframe::default(), Gains::default());
+    let calm = smooth(&path, &af, &gains, 0.04).expect("calm");
+    let wind =
+        SmoothWind { speed_mps: 10.0, from_rad: 90f64.to_radians(), gust_std_mps: 1.5, seed: 7 };
+    let windy = smooth_in_wind(&path, &af, &gains, 0.04, &wind).expect("windy");
+    assert!(calm.finished && windy.finished);
+    assert!(
+        windy.max_cross_track_m > calm.max_cross_track_m + 0.05,
+        "a 10 m/s crosswind pushes the track: {} m vs calm {} m",
+        windy.max_cross_track_m,
+        calm.max_cross_track_m
+    );
+    let again = smooth_in_wind(&path, &af, &gains, 0.04, &wind).expect("again");
+    assert_eq!(again.max_cross_track_m, windy.max_cross_track_m, "seeded: identical runs");
+    let calm_again =
+        smooth_in_wind(&path, &af, &gains, 0.04, &SmoothWind::default()).expect("calm");
+    assert_eq!(calm_again.max_cross_track_m, calm.max_cross_track_m, "default is calm");
+}

@@ -7,6 +7,7 @@ streams. Prints a markdown snippet for docs/benchmarks.md."""
 import datetime
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -30,8 +31,11 @@ def machine() -> str:
     return f"{os.cpu_count()} CPUs, {model}, load {os.getloadavg()[0]:.1f}"
 
 
-def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, float]:
-    speeds, sim_s = [], 0.0
+def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, float, float]:
+    """(median wall speedup, min wall speedup, simulated s, best CPU-time speedup): the
+    CPU-time figure (simulated time over the process's user+system time) is what the code
+    costs whatever else the machine runs."""
+    speeds, cpu_speeds, sim_s = [], [], 0.0
     with tempfile.TemporaryDirectory() as d:
         rep = Path(d) / "r.json"
         extra = []
@@ -39,13 +43,17 @@ def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, flo
             (Path(d) / "stormy.params").write_text(STORMY_PARAMS)
             extra = STORMY_ARGS + ["--params", str(Path(d) / "stormy.params")]
         for _ in range(RUNS):
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             subprocess.run([BIN, "fly", mission, "--report", rep, *extra], check=True,
                            capture_output=True, cwd=ROOT)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu_s = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
             r = json.loads(rep.read_text())
             speeds.append(r["speedup"])
             sim_s = r["sim_s"]
+            cpu_speeds.append(sim_s / max(cpu_s, 1e-6))
     speeds.sort()
-    return speeds[len(speeds) // 2], speeds[0], sim_s
+    return speeds[len(speeds) // 2], speeds[0], sim_s, max(cpu_speeds)
 
 
 def idle_cpu_percent(seconds: float = 30.0) -> float:
@@ -68,13 +76,14 @@ def idle_cpu_percent(seconds: float = 30.0) -> float:
 def main() -> None:
     missions = sorted(p for p in (ROOT / "examples").iterdir() if p.suffix in (".plan", ".waypoints"))
     print(f"### Flight benchmarks — {datetime.date.today()} — {machine()}\n")
-    print("| mission | simulated | median speedup | min speedup | stormy simulated | stormy median | stormy min |")
-    print("|---|---|---|---|---|---|---|")
+    print("| mission | simulated | median | min | CPU-time | stormy simulated | stormy median "
+          "| stormy min | stormy CPU-time |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for m in missions:
-        med, lo, sim_s = fly_speedups(m)
-        smed, slo, ssim_s = fly_speedups(m, stormy=True)
-        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× "
-              f"| {ssim_s:.0f} s | {smed:,.0f}× | {slo:,.0f}× |")
+        med, lo, sim_s, cpu = fly_speedups(m)
+        smed, slo, ssim_s, scpu = fly_speedups(m, stormy=True)
+        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× | {cpu:,.0f}× "
+              f"| {ssim_s:.0f} s | {smed:,.0f}× | {slo:,.0f}× | {scpu:,.0f}× |")
     cpu = idle_cpu_percent()
     print(f"\nOne vehicle at `--speedup 1`, default streams on both links, 30 s: **{cpu:.2f} % of a core**.")
     sys.stdout.flush()
