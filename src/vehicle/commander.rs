@@ -73,6 +73,9 @@ impl Vehicle {
         if !self.home().is_valid() {
             return Some("no valid home position; pass --home LAT,LON,ALT".into());
         }
+        if let Some(why) = self.failure_prearm() {
+            return Some(why);
+        }
         let charge = self.battery.remaining_frac();
         if charge < self.cfg.battery_min_frac {
             return Some(format!("battery {:.0}% below SIM_BAT_MIN_PCT", charge * 100.0));

@@ -264,6 +264,14 @@ impl Vehicle {
         self.set_failures(self.failures);
     }
 
+    /// Why an injected failure forbids arming (PX4's pre-arm check needs a position
+    /// estimate), if it does.
+    pub(super) fn failure_prearm(&self) -> Option<String> {
+        self.failures.gps.map(|_| {
+            "no valid position estimate (GPS failure injected; FAILURE_TYPE_OK restores it)".into()
+        })
+    }
+
     /// The reactions to injected failures, each tick: without a position estimate in the air
     /// the PositionLost failsafe lands (PX4: Land, descending without position control);
     /// it clears once the GPS is restored (the mode it chose stays).

@@ -340,3 +340,17 @@ fn two_runs_with_failures_are_identical() {
     };
     assert_eq!(track(), track());
 }
+
+#[test]
+fn arming_without_a_position_estimate_is_denied() {
+    let mut w = world(mission(30.0, 0.0), true);
+    run(&mut w, 1.0);
+    inject(&mut w, 4.0, 1.0, 0.0);
+    let arm = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let out = send(&mut w, command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ME, arm));
+    assert_eq!(ack_of(&out), Some(MavResult::MAV_RESULT_DENIED));
+    assert!(texts(&out).contains("no valid position estimate"), "{}", texts(&out));
+    inject(&mut w, 4.0, 0.0, 0.0);
+    let out = send(&mut w, command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ME, arm));
+    assert_eq!(ack_of(&out), Some(MavResult::MAV_RESULT_ACCEPTED), "{}", texts(&out));
+}
