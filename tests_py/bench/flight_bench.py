@@ -1,10 +1,13 @@
 #!/usr/bin/env python3
 """Benchmark (not a test; `make bench`): achieved speedup of `hexpilot fly --speedup max` on
-every example mission (telemetry encoded as on a link), and the CPU one vehicle uses at
-`--speedup 1` with the default streams. Prints a markdown snippet for docs/benchmarks.md."""
+every example mission (telemetry encoded as on a link), with the default disturbances and with
+every failure model turned up (STORMY: 10 m/s wind, GPS glitches 60/h, all sensor noise and
+actuator bias/delay on), and the CPU one vehicle uses at `--speedup 1` with the default
+streams. Prints a markdown snippet for docs/benchmarks.md."""
 import datetime
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -14,6 +17,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[2]
 BIN = Path(os.environ.get("HEXPILOT_BIN", ROOT / "target" / "release" / "hexpilot"))
 RUNS = 5
+# Every disturbance model on, turned up: the wind over the command line, the rest by file.
+STORMY_ARGS = ["--wind", "10,270"]
+STORMY_PARAMS = "1\t1\tHSIM_GLITCH_PH\t60\t9\n1\t1\tHSIM_DIST_ON\t1\t6\n"
 
 
 def machine() -> str:
@@ -25,17 +31,29 @@ def machine() -> str:
     return f"{os.cpu_count()} CPUs, {model}, load {os.getloadavg()[0]:.1f}"
 
 
-def fly_speedups(mission: Path) -> tuple[float, float, float]:
-    speeds, sim_s = [], 0.0
+def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, float, float]:
+    """(median wall speedup, min wall speedup, simulated s, best CPU-time speedup): the
+    CPU-time figure (simulated time over the process's user+system time) is what the code
+    costs whatever else the machine runs."""
+    speeds, cpu_speeds, sim_s = [], [], 0.0
     with tempfile.TemporaryDirectory() as d:
         rep = Path(d) / "r.json"
+        extra = []
+        if stormy:
+            (Path(d) / "stormy.params").write_text(STORMY_PARAMS)
+            extra = STORMY_ARGS + ["--params", str(Path(d) / "stormy.params")]
         for _ in range(RUNS):
-            subprocess.run([BIN, "fly", mission, "--report", rep], check=True, capture_output=True, cwd=ROOT)
+            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            subprocess.run([BIN, "fly", mission, "--report", rep, *extra], check=True,
+                           capture_output=True, cwd=ROOT)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu_s = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
             r = json.loads(rep.read_text())
             speeds.append(r["speedup"])
             sim_s = r["sim_s"]
+            cpu_speeds.append(sim_s / max(cpu_s, 1e-6))
     speeds.sort()
-    return speeds[len(speeds) // 2], speeds[0], sim_s
+    return speeds[len(speeds) // 2], speeds[0], sim_s, max(cpu_speeds)
 
 
 def idle_cpu_percent(seconds: float = 30.0) -> float:
@@ -58,11 +76,14 @@ def idle_cpu_percent(seconds: float = 30.0) -> float:
 def main() -> None:
     missions = sorted(p for p in (ROOT / "examples").iterdir() if p.suffix in (".plan", ".waypoints"))
     print(f"### Flight benchmarks — {datetime.date.today()} — {machine()}\n")
-    print("| mission | simulated | median speedup | min speedup |")
-    print("|---|---|---|---|")
+    print("| mission | simulated | median | min | CPU-time | stormy simulated | stormy median "
+          "| stormy min | stormy CPU-time |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for m in missions:
-        med, lo, sim_s = fly_speedups(m)
-        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× |")
+        med, lo, sim_s, cpu = fly_speedups(m)
+        smed, slo, ssim_s, scpu = fly_speedups(m, stormy=True)
+        print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× | {cpu:,.0f}× "
+              f"| {ssim_s:.0f} s | {smed:,.0f}× | {slo:,.0f}× | {scpu:,.0f}× |")
     cpu = idle_cpu_percent()
     print(f"\nOne vehicle at `--speedup 1`, default streams on both links, 30 s: **{cpu:.2f} % of a core**.")
     sys.stdout.flush()
