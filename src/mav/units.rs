@@ -63,6 +63,21 @@ pub fn int_xy_to_legacy(value: i32, global: bool) -> f32 {
     if global { e7_to_deg(value) as f32 } else { value as f32 }
 }
 
+/// Millimetres (i32) to metres.
+pub fn mm_to_m(mm: i32) -> f64 {
+    f64::from(mm) * 1e-3
+}
+
+/// Centimetres per second to metres per second.
+pub fn cmps_to_mps(cmps: f64) -> f64 {
+    cmps * 0.01
+}
+
+/// Centidegrees (a MAVLink heading) to radians.
+pub fn cdeg_to_rad(cdeg: u16) -> f64 {
+    (f64::from(cdeg) * 0.01).to_radians()
+}
+
 /// Whether a degE7 latitude/longitude pair is in range.
 pub fn latlon_e7_in_range(lat_e7: i32, lon_e7: i32) -> bool {
     lat_e7.unsigned_abs() <= 900_000_000 && lon_e7.unsigned_abs() <= 1_800_000_000

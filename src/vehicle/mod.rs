@@ -19,6 +19,7 @@ pub mod planning;
 pub mod script;
 pub mod snapshot;
 pub mod state;
+pub mod traffic;
 pub mod zones;
 
 pub use snapshot::Snapshot;
@@ -111,6 +112,8 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// ADS-B targets tracked and what the current plan avoided.
+    traffic: traffic::Traffic,
 }
 
 impl Vehicle {
@@ -141,6 +144,7 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            traffic: traffic::Traffic::default(),
         }
     }
 
@@ -186,7 +190,6 @@ impl Vehicle {
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
     /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
     pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
-        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
@@ -197,6 +200,8 @@ impl Vehicle {
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
         self.on_script_events(ops, &mut events);
+        // 3b. traffic: act on a target too close, replan around the moving zones.
+        self.traffic_stage(now, missions, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
         // 5. bookkeeping: path error, battery.

@@ -148,7 +148,7 @@ impl Vehicle {
         PlanRequest {
             cfg: self.cfg.clone(),
             frame: self.frame,
-            fence: fence.clone(),
+            fence: self.fence_with_traffic(fence),
             pos_ned_m: self.pos_ned_m(),
             speed_mps: self.speed_override_mps.unwrap_or(self.cfg.cruise_mps),
             job,
@@ -183,9 +183,11 @@ impl Vehicle {
     ) -> Result<(), String> {
         if !self.planning.deferred {
             let ops = req.run()?;
+            self.traffic_planned(now);
             self.fly_plan(req.purpose(), ops, now, events);
             return Ok(());
         }
+        self.traffic_planned(now);
         self.hold_here();
         self.planning.last_id += 1;
         let id = self.planning.last_id;

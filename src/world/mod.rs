@@ -12,6 +12,7 @@ pub mod planning;
 pub mod signing;
 pub mod sink;
 mod stored;
+pub mod traffic;
 pub mod upload_check;
 
 use crate::geo::GeoPoint;
@@ -225,6 +226,7 @@ impl World {
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => self.handle_params(link, from, msg, now, out),
+            MavMessage::ADSB_VEHICLE(d) => self.handle_adsb(d, now),
             MavMessage::FILE_TRANSFER_PROTOCOL(d) => {
                 out.extend(ftp::answer(d, from, self.own).map(|m| reply(link, from, m)));
             }

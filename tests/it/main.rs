@@ -27,6 +27,7 @@ mod smoothing_plan;
 mod smoothing_planner_margin;
 mod support;
 mod telemetry_budget;
+mod traffic;
 mod upload_feasibility;
 mod vehicle_script;
 mod world_commands;
