@@ -1,10 +1,15 @@
 //! `hexpilot fly FILE`: fly a whole `.plan` / `.waypoints` mission headless, from takeoff to
 //! landing, through the same vehicle a ground station talks to (commands go in as MAVLink,
 //! telemetry is encoded as it would be on a link). Exits 0 only if the mission completed
-//! without the vehicle entering a no-flight zone.
+//! without the vehicle entering a no-flight zone (of the fence stored at the time) or the
+//! cylinder of a scripted ADS-B target. `--events FILE` scripts parameter changes, fence
+//! uploads and ADS-B targets during the run ([`super::scenario`]); every failsafe and failure
+//! event is printed, written to the `--report` and marked on the `--svg`.
 
 use super::files::{params_from, zone_outlines};
+use super::fly_report::{IncidentLine, ItemReached, Report};
 use super::run::DEFAULT_PARAMS;
+use super::scenario::{Driver, Scenario};
 use anyhow::{Context, Result, anyhow, bail};
 use clap::Args;
 use hexpilot::geo::LocalFrame;
@@ -20,6 +25,7 @@ use hexpilot::runtime::tlog::TlogWriter;
 use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::MissionState;
+use hexpilot::vehicle::traffic::{TrafficConfig, separated};
 use hexpilot::vehicle::zones::zone_containing;
 use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::{World, WorldConfig};
@@ -30,7 +36,7 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 /// The pseudo ground station the headless run commands from.
-const GCS: MavId = MavId { system_id: 255, component_id: 190 };
+pub(super) const GCS: MavId = MavId { system_id: 255, component_id: 190 };
 /// Simulated time per loop iteration.
 const CHUNK: SimDuration = SimDuration::from_millis(20);
 
@@ -45,9 +51,13 @@ pub struct FlyArgs {
     /// Parameter file (QGroundControl .params format) over the built-in defaults.
     #[arg(long, value_name = "FILE", default_value = DEFAULT_PARAMS)]
     pub params: PathBuf,
-    /// Write a JSON report: items reached, distance, cross-track, wall time, speedup.
+    /// Write a JSON report: items reached, incidents (failsafes, failures, traffic replans with
+    /// time, place and action), distance, cross-track, wall time, speedup.
     #[arg(long, value_name = "FILE")]
     pub report: Option<PathBuf>,
+    /// Scripted events: timed PARAM_SETs, fence uploads and ADS-B targets (TOML).
+    #[arg(long, value_name = "FILE")]
+    pub events: Option<PathBuf>,
     /// Record the telemetry stream as a .tlog (readable by pymavlink's mavlogdump.py).
     #[arg(long, value_name = "FILE")]
     pub tlog: Option<PathBuf>,
@@ -57,27 +67,6 @@ pub struct FlyArgs {
     /// Give up after this much simulated time, s.
     #[arg(long, default_value_t = 7200.0)]
     pub max_sim_s: f64,
-}
-
-/// What the flight did.
-#[derive(Debug, Default, serde::Serialize)]
-struct Report {
-    mission: String,
-    completed: bool,
-    zone_violations: u64,
-    items: Vec<ItemReached>,
-    distance_m: f64,
-    max_cross_track_m: f64,
-    sim_s: f64,
-    wall_s: f64,
-    speedup: f64,
-    messages_encoded: u64,
-}
-
-#[derive(Debug, serde::Serialize)]
-struct ItemReached {
-    seq: u16,
-    t_s: f64,
 }
 
 fn command(cmd: MavCmd, p: [f32; 7]) -> Decoded {
@@ -114,10 +103,16 @@ pub fn fly(args: FlyArgs) -> Result<()> {
     };
     let params = params_from(&args.params)?;
     let file = super::files::load_mission(&args.file, &|n| params.get_f64(n))?;
+    let scenario = match &args.events {
+        Some(p) => Some(Scenario::load(p)?),
+        None => None,
+    };
     let world = world_for(&file, params)?;
     let mut run = FlyRun::new(world, &file, &args)?;
+    run.driver = scenario.map(|s| Driver::new(s, file.home));
+    run.poll_events()?;
     run.start()?;
-    let report = run.fly(pace, args.max_sim_s);
+    let report = run.fly(pace, args.max_sim_s)?;
     run.finish(report, &args)
 }
 
@@ -125,13 +120,16 @@ pub fn fly(args: FlyArgs) -> Result<()> {
 struct FlyRun {
     world: World,
     frame: LocalFrame,
-    fence: Fence,
     encoder: Encoder,
     tlog: Option<TlogWriter<BufWriter<std::fs::File>>>,
     out: Vec<Outbound>,
     report: Report,
     track_ne: Vec<(f64, f64)>,
     waypoints_ne: Vec<(f64, f64)>,
+    /// The scripted events, if any.
+    driver: Option<Driver>,
+    /// Every fence the run had (the file's, then each upload), for the picture.
+    fences: Vec<Fence>,
 }
 
 impl FlyRun {
@@ -149,14 +147,19 @@ impl FlyRun {
         };
         Ok(Self {
             frame,
-            fence: file.fence.clone(),
             world,
             encoder: Encoder::new(MavId { system_id: 1, component_id: 1 }),
             tlog,
             out: Vec::new(),
-            report: Report { mission: args.file.display().to_string(), ..Report::default() },
+            report: Report {
+                mission: args.file.display().to_string(),
+                events_file: args.events.as_ref().map(|p| p.display().to_string()),
+                ..Report::default()
+            },
             track_ne: Vec::new(),
             waypoints_ne: Vec::new(),
+            driver: None,
+            fences: vec![file.fence.clone()],
         })
     }
 
@@ -184,6 +187,21 @@ impl FlyRun {
         self.waypoints_ne = std::iter::once((start.x, start.y))
             .chain(ends.map(|e| (e.pos_ned_m.x, e.pos_ned_m.y)))
             .collect();
+        Ok(())
+    }
+
+    /// Sends the scripted events due now; a refused one ends the run.
+    fn poll_events(&mut self) -> Result<()> {
+        let Some(d) = self.driver.as_mut() else { return Ok(()) };
+        let done = d.poll(&mut self.world, &mut self.out)?;
+        if done.iter().any(|l| l.contains("fence uploaded")) {
+            self.fences.push(self.world.missions().fence().clone());
+        }
+        for line in &done {
+            tracing::info!(target: "hexpilot::fly", "{line}");
+        }
+        self.report.scenario.extend(done);
+        self.drain();
         Ok(())
     }
 
@@ -226,7 +244,7 @@ impl FlyRun {
         clippy::disallowed_methods,
         reason = "the headless runner paces and reports wall time"
     )]
-    fn fly(&mut self, pace: Option<f64>, max_sim_s: f64) -> Report {
+    fn fly(&mut self, pace: Option<f64>, max_sim_s: f64) -> Result<Report> {
         let wall0 = Instant::now();
         let limit = SimTime::ZERO + SimDuration::from_secs_f64(max_sim_s);
         let mut last = self.world.vehicle().true_pos_ned_m();
@@ -235,6 +253,7 @@ impl FlyRun {
             let next = self.world.now() + CHUNK;
             self.world.advance(next, &mut self.out);
             self.drain();
+            self.poll_events()?;
             let p = self.world.vehicle().true_pos_ned_m();
             self.observe(p, &mut last);
             let st = self.world.snapshot();
@@ -259,24 +278,62 @@ impl FlyRun {
         }
         let wall_s = wall0.elapsed().as_secs_f64();
         let sim_s = self.world.now().as_secs_f64();
-        Report {
+        let incidents = self.world.vehicle().incidents().map(IncidentLine::from_incident).collect();
+        Ok(Report {
             max_cross_track_m: self.world.vehicle().max_cross_track_m(),
+            incidents,
             sim_s,
             wall_s,
             speedup: sim_s / wall_s.max(1e-9),
             ..std::mem::take(&mut self.report)
-        }
+        })
     }
 
     fn observe(&mut self, p: Vector3<f64>, last: &mut Vector3<f64>) {
         self.report.distance_m += (p - *last).norm();
         *last = p;
-        if zone_containing(&self.frame, &self.fence, p).is_some() {
+        if zone_containing(&self.frame, self.world.missions().fence(), p).is_some() {
             self.report.zone_violations += 1;
         }
+        self.observe_traffic(p);
         if self.track_ne.last().is_none_or(|q| (q.0 - p.x).hypot(q.1 - p.y) > 2.0) {
             self.track_ne.push((p.x, p.y));
         }
+    }
+
+    /// Checks the true position `p` against every scripted ADS-B target's true position.
+    fn observe_traffic(&mut self, p: Vector3<f64>) {
+        let Some(d) = &self.driver else { return };
+        let cfg = TrafficConfig::from_lookup(&|n| self.world.params().get_f64(n));
+        let t_s = self.world.now().as_secs_f64();
+        for a in d.tracks().iter().filter(|a| a.active(t_s)) {
+            let q = a.pos_ned_m(t_s);
+            if !separated(&cfg, p, q, true) {
+                self.report.traffic_violations += 1;
+            }
+            if (p.z - q.z).abs() < cfg.ver_m {
+                let h = (p.x - q.x).hypot(p.y - q.y);
+                let c = self.report.traffic_closest_m.get_or_insert(h);
+                *c = c.min(h);
+            }
+        }
+    }
+
+    /// Each scripted ADS-B target's track while it was reported, (north, east) m.
+    fn traffic_tracks(&self) -> Vec<Vec<(f64, f64)>> {
+        let Some(d) = &self.driver else { return Vec::new() };
+        d.tracks()
+            .iter()
+            .map(|a| {
+                [a.from_s, a.until_s.min(self.world.now().as_secs_f64())]
+                    .iter()
+                    .map(|&t| {
+                        let q = a.pos_ned_m(t);
+                        (q.x, q.y)
+                    })
+                    .collect()
+            })
+            .collect()
     }
 
     fn finish(mut self, report: Report, args: &FlyArgs) -> Result<()> {
@@ -289,17 +346,30 @@ impl FlyRun {
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         if let Some(p) = &args.svg {
-            let mut zones = ZoneNe::from_fence(&self.fence, &self.frame);
+            let mut zones: Vec<ZoneNe> =
+                self.fences.iter().flat_map(|f| ZoneNe::from_fence(f, &self.frame)).collect();
             zones.retain(|z| !z.inclusion); // the picture fills no-flight zones only
             let zones = zone_outlines(&zones);
-            let svg = super::svg::traj::svg_with_legend(
-                &self.waypoints_ne,
-                &self.track_ne,
-                &zones,
-                "mission waypoints (blue, dashed), flown track (black)",
+            let marks = report.incidents.iter().map(|i| (i.north_m, i.east_m)).collect::<Vec<_>>();
+            let tracks = self.traffic_tracks();
+            let svg = super::svg::traj::svg_with_marks(
+                &super::svg::traj::Layers {
+                    plan_ne: &self.waypoints_ne,
+                    traj_ne: &self.track_ne,
+                    zones: &zones,
+                    tracks_ne: &tracks,
+                    marks_ne: &marks,
+                },
+                "mission waypoints (blue, dashed), flown track (black), ADS-B tracks (orange), incidents (numbered)",
             );
             hexpilot::persist::atomic_write(p, svg.as_bytes())
                 .with_context(|| format!("writing {}", p.display()))?;
+        }
+        for (n, i) in report.incidents.iter().enumerate() {
+            if n == 0 {
+                println!("incidents ({}):", report.incidents.len());
+            }
+            println!("{}", i.line(n + 1));
         }
         println!(
             "{}: {} items reached, {:.0} m flown in {:.0} s simulated ({:.2} s wall, {:.0}x), max cross-track {:.1} m, {} zone violations",
@@ -312,6 +382,12 @@ impl FlyRun {
             report.max_cross_track_m,
             report.zone_violations
         );
+        if report.traffic_violations > 0 {
+            bail!(
+                "the vehicle came inside an ADS-B target's NAV_TRAFF_A_HOR/VER cylinder ({} samples)",
+                report.traffic_violations
+            );
+        }
         if report.zone_violations > 0 {
             bail!("the vehicle entered a no-flight zone ({} samples)", report.zone_violations);
         }

@@ -2,9 +2,11 @@
 //! the wall clock and every file output. The library's core stays pure.
 pub mod files;
 pub mod fly;
+pub mod fly_report;
 pub mod json;
 pub mod plan;
 pub mod run;
+pub mod scenario;
 pub mod signing;
 pub mod smooth;
 pub mod svg;

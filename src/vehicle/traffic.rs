@@ -385,7 +385,14 @@ impl Vehicle {
     fn traffic_to_replan(&self, now: SimTime) -> Option<Target> {
         let cfg = &self.cfg.traffic;
         let travels = self.script.planned();
-        let slack_m = travels.first().map_or(self.cfg.planner.cell_m, |t| t.plan.cell_m);
+        // A plan made around a zone keeps its cell centres this much farther out (the cell's
+        // circumradius and the margin sideways, half a level and the margin vertically); a
+        // route nearer than that was not planned around the prediction.
+        let pc = &self.cfg.planner;
+        let cell_m = travels.first().map_or(pc.cell_m, |t| t.plan.cell_m);
+        let level_m = travels.first().map_or(pc.level_m, |t| t.plan.level_m);
+        let slack_h_m = (cell_m / 3f64.sqrt() + pc.margin_m - 1.0).max(0.0);
+        let slack_v_m = (0.5 * level_m + pc.margin_m - 0.5).max(0.0);
         let here = self.pos_ned_m();
         let route = travels
             .iter()
@@ -403,10 +410,10 @@ impl Vehicle {
                 let (lo, hi) = ((-a.z).min(-b.z), (-a.z).max(-b.z));
                 let near = route.iter().any(|p| {
                     let vertical = !t.report.alt_known
-                        || (-p.z > lo - cfg.ver_m - slack_m && -p.z < hi + cfg.ver_m + slack_m);
+                        || (-p.z > lo - cfg.ver_m - slack_v_m && -p.z < hi + cfg.ver_m + slack_v_m);
                     vertical
                         && distance_to_segment((a.x, a.y), (b.x, b.y), (p.x, p.y))
-                            < cfg.hor_m + slack_m
+                            < cfg.hor_m + slack_h_m
                 });
                 let covered = self.traffic.planned.iter().any(|q| {
                     let half = SimDuration::from_secs_f64(0.5 * q.horizon_s);

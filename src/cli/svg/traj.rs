@@ -33,6 +33,57 @@ pub fn svg_with_legend(
     draw(&map, (n1 - n0) * scale + 2.0 * MARGIN_PX, plan_ne, traj_ne, zones, legend)
 }
 
+/// What [`svg_with_marks`] draws, all (north, east) m.
+pub struct Layers<'a> {
+    /// The plan or mission waypoints (blue, dashed).
+    pub plan_ne: &'a [(f64, f64)],
+    /// The flown or smoothed track (black).
+    pub traj_ne: &'a [(f64, f64)],
+    /// No-flight zones (red).
+    pub zones: &'a [Vec<(f64, f64)>],
+    /// Other traffic's tracks (orange, dashed).
+    pub tracks_ne: &'a [Vec<(f64, f64)>],
+    /// Where incidents happened (numbered from 1, orange rings).
+    pub marks_ne: &'a [(f64, f64)],
+}
+
+/// As [`svg_with_legend`], with traffic tracks and numbered incident marks.
+pub fn svg_with_marks(l: &Layers, legend: &str) -> String {
+    let extra: Vec<(f64, f64)> =
+        l.tracks_ne.iter().flatten().chain(l.marks_ne).chain(l.plan_ne).copied().collect();
+    let all = extra.iter().chain(l.traj_ne).chain(l.zones.iter().flatten());
+    let (mut n0, mut n1, mut e0, mut e1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(n, e) in all {
+        (n0, n1, e0, e1) = (n0.min(n), n1.max(n), e0.min(e), e1.max(e));
+    }
+    if n0 > n1 {
+        (n0, n1, e0, e1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let scale = (WIDTH_PX - 2.0 * MARGIN_PX) / (e1 - e0).max(n1 - n0).max(1.0);
+    let map = Map { n1, e0, scale };
+    let height = (n1 - n0) * scale + 2.0 * MARGIN_PX;
+    let text = draw(&map, height, l.plan_ne, l.traj_ne, l.zones, legend);
+    let mut layer = String::new();
+    for t in l.tracks_ne {
+        let _ = writeln!(
+            layer,
+            r##"<polyline points="{}" fill="none" stroke="#e08000" stroke-width="2" stroke-dasharray="3,3"/>"##,
+            map.points(t)
+        );
+    }
+    for (i, &(n, e)) in l.marks_ne.iter().enumerate() {
+        let (x, y) = map.xy(n, e);
+        let _ = writeln!(
+            layer,
+            r##"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="none" stroke="#e08000" stroke-width="2"/><text x="{:.1}" y="{:.1}" font-family="sans-serif" font-size="11" fill="#a05000">{}</text>"##,
+            x + 7.0,
+            y - 7.0,
+            i + 1
+        );
+    }
+    text.replace("</svg>\n", &format!("{layer}</svg>\n"))
+}
+
 /// NED metres → SVG pixels (north up).
 struct Map {
     n1: f64,
