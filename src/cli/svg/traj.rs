@@ -170,4 +170,25 @@ mod tests {
         assert_eq!(text.matches("<polyline").count(), 2);
         assert!(text.trim_end().ends_with("</svg>"));
     }
+
+    #[test]
+    fn marks_and_tracks_are_drawn_and_numbered() {
+        let zones = vec![vec![(10.0, 10.0), (20.0, 10.0), (20.0, 20.0)]];
+        let tracks = vec![vec![(50.0, 80.0), (50.0, -80.0)]];
+        let marks = [(0.0, 0.0), (100.0, 5.0)];
+        let text = svg_with_marks(
+            &Layers {
+                plan_ne: &[(0.0, 0.0), (100.0, 0.0)],
+                traj_ne: &[(0.0, 0.0), (100.0, 0.0)],
+                zones: &zones,
+                tracks_ne: &tracks,
+                marks_ne: &marks,
+            },
+            "legend",
+        );
+        assert_eq!(text.matches(r#"stroke-dasharray="3,3""#).count(), 1);
+        assert_eq!(text.matches(r#"r="6""#).count(), 2);
+        assert!(text.contains(">2</text>"));
+        assert!(text.trim_end().ends_with("</svg>"));
+    }
 }
