@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """Benchmark (not a test; `make bench`): achieved speedup of `hexpilot fly --speedup max` on
-every example mission (telemetry encoded as on a link), and the CPU one vehicle uses at
+every example mission (telemetry encoded as on a link; a mission with a `<stem>.events.toml`
+beside it is also flown with its scripted events: wind, ADS-B traffic, a fence upload), and the CPU one vehicle uses at
 `--speedup 1` with the default streams. Prints a markdown snippet for docs/benchmarks.md."""
 import datetime
 import json
@@ -25,12 +26,12 @@ def machine() -> str:
     return f"{os.cpu_count()} CPUs, {model}, load {os.getloadavg()[0]:.1f}"
 
 
-def fly_speedups(mission: Path) -> tuple[float, float, float]:
+def fly_speedups(mission: Path, extra=()) -> tuple[float, float, float]:
     speeds, sim_s = [], 0.0
     with tempfile.TemporaryDirectory() as d:
         rep = Path(d) / "r.json"
         for _ in range(RUNS):
-            subprocess.run([BIN, "fly", mission, "--report", rep], check=True, capture_output=True, cwd=ROOT)
+            subprocess.run([BIN, "fly", mission, "--report", rep, *extra], check=True, capture_output=True, cwd=ROOT)
             r = json.loads(rep.read_text())
             speeds.append(r["speedup"])
             sim_s = r["sim_s"]
@@ -63,6 +64,10 @@ def main() -> None:
     for m in missions:
         med, lo, sim_s = fly_speedups(m)
         print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× |")
+        events = m.with_name(m.stem + ".events.toml")
+        if events.exists():
+            med, lo, sim_s = fly_speedups(m, ("--events", events))
+            print(f"| `{m.name} --events {events.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× |")
     cpu = idle_cpu_percent()
     print(f"\nOne vehicle at `--speedup 1`, default streams on both links, 30 s: **{cpu:.2f} % of a core**.")
     sys.stdout.flush()
