@@ -336,6 +336,30 @@ impl FlyRun {
             .collect()
     }
 
+    /// The picture: the no-flight zones of every fence the run had, the mission, the flown
+    /// track, the ADS-B tracks and the incidents numbered as listed.
+    fn write_svg(&self, report: &Report, p: &std::path::Path) -> Result<()> {
+        let mut zones: Vec<ZoneNe> =
+            self.fences.iter().flat_map(|f| ZoneNe::from_fence(f, &self.frame)).collect();
+        zones.retain(|z| !z.inclusion); // the picture fills no-flight zones only
+        let zones = zone_outlines(&zones);
+        let marks = report.incidents.iter().map(|i| (i.north_m, i.east_m)).collect::<Vec<_>>();
+        let tracks = self.traffic_tracks();
+        let svg = super::svg::traj::svg_with_marks(
+            &super::svg::traj::Layers {
+                plan_ne: &self.waypoints_ne,
+                traj_ne: &self.track_ne,
+                zones: &zones,
+                tracks_ne: &tracks,
+                marks_ne: &marks,
+            },
+            "mission waypoints (blue, dashed), flown track (black), ADS-B tracks (orange), incidents (numbered)",
+        );
+        hexpilot::persist::atomic_write(p, svg.as_bytes())
+            .with_context(|| format!("writing {}", p.display()))?;
+        Ok(())
+    }
+
     fn finish(mut self, report: Report, args: &FlyArgs) -> Result<()> {
         if let Some(t) = self.tlog.as_mut() {
             t.flush().context("flushing the tlog")?;
@@ -346,24 +370,7 @@ impl FlyRun {
                 .with_context(|| format!("writing {}", p.display()))?;
         }
         if let Some(p) = &args.svg {
-            let mut zones: Vec<ZoneNe> =
-                self.fences.iter().flat_map(|f| ZoneNe::from_fence(f, &self.frame)).collect();
-            zones.retain(|z| !z.inclusion); // the picture fills no-flight zones only
-            let zones = zone_outlines(&zones);
-            let marks = report.incidents.iter().map(|i| (i.north_m, i.east_m)).collect::<Vec<_>>();
-            let tracks = self.traffic_tracks();
-            let svg = super::svg::traj::svg_with_marks(
-                &super::svg::traj::Layers {
-                    plan_ne: &self.waypoints_ne,
-                    traj_ne: &self.track_ne,
-                    zones: &zones,
-                    tracks_ne: &tracks,
-                    marks_ne: &marks,
-                },
-                "mission waypoints (blue, dashed), flown track (black), ADS-B tracks (orange), incidents (numbered)",
-            );
-            hexpilot::persist::atomic_write(p, svg.as_bytes())
-                .with_context(|| format!("writing {}", p.display()))?;
+            self.write_svg(&report, p)?;
         }
         for (n, i) in report.incidents.iter().enumerate() {
             if n == 0 {

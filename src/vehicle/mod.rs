@@ -20,6 +20,7 @@ pub mod script;
 pub mod snapshot;
 pub mod state;
 pub mod traffic;
+mod traffic_avoid;
 pub mod zones;
 
 pub use snapshot::Snapshot;

@@ -8,7 +8,7 @@
 //! that contains it, with the altitude band the target covers over that time. Every plan the
 //! vehicle makes (mission, return, goto) goes around these zones as around the fence.
 //!
-//! Each tick (after the commander) the traffic stage
+//! Each tick (after the commander) the traffic stage (src/vehicle/traffic_avoid.rs)
 //! * acts when a target is closer than the distance (inside its cylinder): NAV_TRAFF_AVOID's
 //!   action through [`Vehicle::raise_failsafe`] with PX4's words;
 //! * replans the mission or return being flown when a target's swept zone comes near the route
@@ -16,11 +16,9 @@
 //!   by more than a quarter of the distance, or one whose horizon is half used), at most once
 //!   per [`REPLAN_EVERY`]; a replan that fails takes NAV_TRAFF_AVOID's action.
 
-use super::failsafe::{FailsafeAction, FailsafeCause};
-use super::{FlightMode, Severity, Vehicle, VehicleEvent};
+use super::failsafe::FailsafeAction;
 use crate::geo::LocalFrame;
-use crate::mission::fence::{Fence, Shape, Zone};
-use crate::mission::store::MissionStore;
+use crate::mission::fence::{Shape, Zone};
 use crate::time::{SimDuration, SimTime};
 use nalgebra::Vector3;
 
@@ -36,10 +34,10 @@ const CAP_SEGMENTS: usize = 8;
 /// The fence item number the traffic zones carry (they are not fence items).
 pub const TRAFFIC_ZONE_SEQ: u16 = u16::MAX;
 /// How the planner names a traffic zone (replaced by "the traffic zone" in messages).
-const TRAFFIC_ZONE_LABEL: &str = "exclusion polygon (fence item 65535)";
+pub(super) const TRAFFIC_ZONE_LABEL: &str = "exclusion polygon (fence item 65535)";
 /// After a failed replan while the route still avoids the target: the next try comes this
 /// much later than [`REPLAN_EVERY`] allows.
-const REPLAN_BACKOFF: SimDuration = SimDuration::from_secs(3);
+pub(super) const REPLAN_BACKOFF: SimDuration = SimDuration::from_secs(3);
 
 /// The traffic parameters (params/traffic.toml), SI units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,7 +81,7 @@ impl TrafficConfig {
     }
 
     /// The end PX4 gives the traffic alert for this action.
-    fn action_words(&self) -> &'static str {
+    pub(super) fn action_words(&self) -> &'static str {
         match self.avoid {
             2 => ", returning home",
             3 => ", landing",
@@ -92,7 +90,7 @@ impl TrafficConfig {
         }
     }
 
-    fn horizon(&self) -> SimDuration {
+    pub(super) fn horizon(&self) -> SimDuration {
         SimDuration::from_secs_f64(self.horizon_s)
     }
 }
@@ -148,20 +146,20 @@ pub fn separated(
 
 /// The prediction a plan was made around.
 #[derive(Debug, Clone, PartialEq)]
-struct Planned {
-    icao: u32,
-    target: Target,
-    from: SimTime,
+pub(super) struct Planned {
+    pub(super) icao: u32,
+    pub(super) target: Target,
+    pub(super) from: SimTime,
     /// The horizon its zone was swept over, s.
-    horizon_s: f64,
+    pub(super) horizon_s: f64,
 }
 
 /// The tracked targets and what the current plan avoided.
 #[derive(Debug, Clone, Default)]
 pub struct Traffic {
-    targets: Vec<Target>,
-    planned: Vec<Planned>,
-    last_replan: Option<SimTime>,
+    pub(super) targets: Vec<Target>,
+    pub(super) planned: Vec<Planned>,
+    pub(super) last_replan: Option<SimTime>,
 }
 
 impl Traffic {
@@ -242,7 +240,7 @@ pub fn swept_zone(
 }
 
 /// Distance from `p` to the segment `a`→`b` (north/east), m.
-fn distance_to_segment(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
+pub(super) fn distance_to_segment(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
     let (dx, dy) = (b.0 - a.0, b.1 - a.1);
     let len2 = dx * dx + dy * dy;
     let t = if len2 > 0.0 {
@@ -251,247 +249,6 @@ fn distance_to_segment(a: (f64, f64), b: (f64, f64), p: (f64, f64)) -> f64 {
         0.0
     };
     (a.0 + t * dx - p.0).hypot(a.1 + t * dy - p.1)
-}
-
-impl Vehicle {
-    /// An ADS-B report arrived at `now` (ignored while NAV_TRAFF_AVOID is 0); the next tick
-    /// decides what it changes.
-    pub fn traffic_report(&mut self, r: TrafficReport, now: SimTime) {
-        if self.cfg.traffic.enabled() {
-            self.traffic.report(r, now);
-        }
-    }
-
-    /// The tracked ADS-B targets.
-    pub fn traffic_targets(&self) -> &[Target] {
-        self.traffic.targets()
-    }
-
-    /// `fence` with every tracked target's swept zone added (what each plan goes around).
-    pub(super) fn fence_with_traffic(&self, fence: &Fence) -> Fence {
-        let mut f = fence.clone();
-        if self.cfg.traffic.enabled() {
-            let cfg = &self.cfg.traffic;
-            f.zones.extend(self.traffic.targets.iter().map(|t| {
-                swept_zone(cfg, t, self.now, self.zone_horizon_s(t, self.now), &self.frame)
-            }));
-        }
-        f
-    }
-
-    /// A plan was just made at `now` around the targets tracked now.
-    pub(super) fn traffic_planned(&mut self, now: SimTime) {
-        let t = &mut self.traffic;
-        t.planned = t
-            .targets
-            .iter()
-            .map(|tg| Planned {
-                icao: tg.report.icao,
-                target: tg.clone(),
-                from: now,
-                horizon_s: 0.0,
-            })
-            .collect();
-        for i in 0..self.traffic.planned.len() {
-            let h = self.zone_horizon_s(&self.traffic.planned[i].target, now);
-            self.traffic.planned[i].horizon_s = h;
-        }
-    }
-
-    /// The horizon `t`'s zone is swept over for a plan made at `now`: NAV_TRAFF_COLL_T, halved
-    /// (up to six times) while the zone would hold the vehicle itself (a target coming
-    /// towards it): the plan then leads out of the track's near part and is redone soon. A
-    /// vehicle inside the cylinder itself keeps the whole horizon (no plan leads out of it).
-    fn zone_horizon_s(&self, t: &Target, now: SimTime) -> f64 {
-        let cfg = &self.cfg.traffic;
-        let p = &self.cfg.planner;
-        let clear_m = cfg.hor_m + p.margin_m + p.cell_m / 3f64.sqrt();
-        let grow_m = cfg.ver_m + 0.5 * p.level_m + p.margin_m;
-        let here = self.pos_ned_m();
-        let holds_here = |h: f64| {
-            let (a, b) = (t.pos_at(now), t.pos_at(now + SimDuration::from_secs_f64(h)));
-            let (lo, hi) = ((-a.z).min(-b.z), (-a.z).max(-b.z));
-            let vertical = !t.report.alt_known || (-here.z > lo - grow_m && -here.z < hi + grow_m);
-            vertical && distance_to_segment((a.x, a.y), (b.x, b.y), (here.x, here.y)) < clear_m
-        };
-        let mut h = cfg.horizon_s;
-        for _ in 0..6 {
-            if !holds_here(h) {
-                return h;
-            }
-            h *= 0.5;
-        }
-        cfg.horizon_s
-    }
-
-    /// The traffic stage of the tick (see the module doc).
-    pub(super) fn traffic_stage(
-        &mut self,
-        now: SimTime,
-        missions: &MissionStore,
-        events: &mut Vec<VehicleEvent>,
-    ) {
-        self.traffic.expire(now);
-        if !self.cfg.traffic.enabled() || self.traffic.targets.is_empty() {
-            self.clear_failsafe(FailsafeCause::Traffic);
-            return;
-        }
-        self.traffic_conflict(now, missions, events);
-        self.traffic_replan(now, missions, events);
-    }
-
-    /// The first target whose cylinder the vehicle is in, with its horizontal distance.
-    fn closest_conflict(&self, now: SimTime) -> Option<(Target, f64)> {
-        let here = self.pos_ned_m();
-        let cfg = &self.cfg.traffic;
-        self.traffic
-            .targets
-            .iter()
-            .map(|t| (t, t.pos_at(now)))
-            .filter(|(t, p)| !separated(cfg, here, *p, t.report.alt_known))
-            .map(|(t, p)| (t.clone(), (here.x - p.x).hypot(here.y - p.y)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    }
-
-    /// PX4's traffic alert for `t` at distance `d_m`, ending with `tail`.
-    fn traffic_alert(t: &Target, d_m: f64, tail: &str) -> String {
-        format!(
-            "Traffic alert - ICAO Address {}! Separation Distance {}, Heading {}{tail}",
-            t.report.icao,
-            d_m.round() as i64,
-            t.heading_deg().round() as i64 % 360
-        )
-    }
-
-    fn traffic_conflict(
-        &mut self,
-        now: SimTime,
-        missions: &MissionStore,
-        events: &mut Vec<VehicleEvent>,
-    ) {
-        let Some((t, d)) = self.closest_conflict(now) else {
-            self.clear_failsafe(FailsafeCause::Traffic);
-            return;
-        };
-        let cfg = self.cfg.traffic;
-        if let Some(action) = cfg.action() {
-            let text = Self::traffic_alert(&t, d, cfg.action_words());
-            self.raise_failsafe(FailsafeCause::Traffic, action, &text, missions, now, events);
-        }
-    }
-
-    /// The target whose swept zone comes near the route being flown and that the plan did not
-    /// avoid as predicted now, if any.
-    fn traffic_to_replan(&self, now: SimTime) -> Option<Target> {
-        let cfg = &self.cfg.traffic;
-        let travels = self.script.planned();
-        // A plan made around a zone keeps its cell centres this much farther out (the cell's
-        // circumradius and the margin sideways, half a level and the margin vertically); a
-        // route nearer than that was not planned around the prediction.
-        let pc = &self.cfg.planner;
-        let cell_m = travels.first().map_or(pc.cell_m, |t| t.plan.cell_m);
-        let level_m = travels.first().map_or(pc.level_m, |t| t.plan.level_m);
-        let slack_h_m = (cell_m / 3f64.sqrt() + pc.margin_m - 1.0).max(0.0);
-        let slack_v_m = (0.5 * level_m + pc.margin_m - 0.5).max(0.0);
-        let here = self.pos_ned_m();
-        let route = travels
-            .iter()
-            .flat_map(|t| {
-                t.plan.points.iter().map(|p| Vector3::new(p.ned_m[0], p.ned_m[1], p.ned_m[2]))
-            })
-            .chain(std::iter::once(here));
-        let route: Vec<Vector3<f64>> = route.collect();
-        let tol_m = (0.25 * cfg.hor_m).max(2.0);
-        self.traffic
-            .targets
-            .iter()
-            .find(|t| {
-                let (a, b) = (t.pos_at(now), t.pos_at(now + cfg.horizon()));
-                let (lo, hi) = ((-a.z).min(-b.z), (-a.z).max(-b.z));
-                let near = route.iter().any(|p| {
-                    let vertical = !t.report.alt_known
-                        || (-p.z > lo - cfg.ver_m - slack_v_m && -p.z < hi + cfg.ver_m + slack_v_m);
-                    vertical
-                        && distance_to_segment((a.x, a.y), (b.x, b.y), (p.x, p.y))
-                            < cfg.hor_m + slack_h_m
-                });
-                let covered = self.traffic.planned.iter().any(|q| {
-                    let half = SimDuration::from_secs_f64(0.5 * q.horizon_s);
-                    q.icao == t.report.icao
-                        && now <= q.from + half
-                        && (q.target.pos_at(now) - a).norm() < tol_m
-                        && (q.target.pos_at(now + half) - t.pos_at(now + half)).norm() < tol_m
-                });
-                near && !covered
-            })
-            .cloned()
-    }
-
-    fn traffic_replan(
-        &mut self,
-        now: SimTime,
-        missions: &MissionStore,
-        events: &mut Vec<VehicleEvent>,
-    ) {
-        let flying_route = self.armed
-            && !self.heli.on_ground()
-            && matches!(self.mode, FlightMode::Mission | FlightMode::Return)
-            && !self.script.is_empty()
-            && self.pending_plan().is_none();
-        let recent =
-            self.traffic.last_replan.is_some_and(|t| now.saturating_since(t) < REPLAN_EVERY);
-        if !flying_route || recent {
-            return;
-        }
-        let Some(t) = self.traffic_to_replan(now) else { return };
-        self.traffic.last_replan = Some(now);
-        let here = self.pos_ned_m();
-        let p = t.pos_at(now);
-        let d = (here.x - p.x).hypot(here.y - p.y);
-        let result = match self.mode {
-            FlightMode::Return => self.start_return(missions, now, events),
-            _ => self.start_mission(missions, now, events),
-        };
-        let Err(reason) = result else {
-            let text = Self::traffic_alert(&t, d, ", replanning around it");
-            events.push(VehicleEvent::Said(Severity::Warning, text.clone()));
-            self.log_incident(&text, now);
-            return;
-        };
-        // Nothing changed: the route flown is the one planned before.
-        let reason = reason.replace(TRAFFIC_ZONE_LABEL, "the traffic zone");
-        let icao = t.report.icao;
-        if self.route_still_avoids(&t, now) {
-            // Retried after the back-off; the route planned before keeps clear meanwhile.
-            self.traffic.last_replan = Some(now + REPLAN_BACKOFF);
-            let text = format!(
-                "Traffic: keeping the route planned around ICAO {icao} (no new one: {reason})"
-            );
-            events.push(VehicleEvent::Said(Severity::Warning, text.clone()));
-            self.log_incident(&text, now);
-            return;
-        }
-        events.push(VehicleEvent::Said(
-            Severity::Critical,
-            format!("Traffic: no route around ICAO {icao}: {reason}"),
-        ));
-        let cfg = self.cfg.traffic;
-        if let Some(action) = cfg.action() {
-            let text = Self::traffic_alert(&t, d, cfg.action_words());
-            self.raise_failsafe(FailsafeCause::Traffic, action, &text, missions, now, events);
-        }
-    }
-
-    /// Whether the route flown was planned around `t` as predicted now, for a horizon that has
-    /// not run out.
-    fn route_still_avoids(&self, t: &Target, now: SimTime) -> bool {
-        let tol_m = (0.25 * self.cfg.traffic.hor_m).max(2.0);
-        self.traffic.planned.iter().any(|q| {
-            q.icao == t.report.icao
-                && now < q.from + SimDuration::from_secs_f64(q.horizon_s)
-                && (q.target.pos_at(now) - t.pos_at(now)).norm() < tol_m
-        })
-    }
 }
 
 #[cfg(test)]

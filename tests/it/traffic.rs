@@ -270,6 +270,17 @@ fn adsb_vehicle_through_the_world_is_tracked_alerted_and_replanned_around() {
             assert!(d >= cfg.hor_m || v >= cfg.ver_m, "plan point {:?} in the swept zone", p.ned_m);
         }
     }
+    // Later reports of the same prediction replan nothing (not on every report).
+    let mut later = Vec::new();
+    for k in 1..=8u64 {
+        let t = now + SimDuration::from_secs(k);
+        let ned = Vector3::new(250.0, 60.0 - 4.0 * k as f64, -ALT_M);
+        w.handle(LinkId(0), adsb(77, ned, 27000, 400, all_flags()), t, &mut later);
+        w.advance(t, &mut later);
+    }
+    let again = texts(&later).join("");
+    assert!(!again.contains("replanning around it"), "{again}");
+    assert_eq!(w.vehicle().incidents().count(), 1);
 }
 
 #[test]
