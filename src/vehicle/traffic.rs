@@ -10,7 +10,7 @@
 //!
 //! Each tick (after the commander) the traffic stage (src/vehicle/traffic_avoid.rs)
 //! * acts when a target is closer than the distance (inside its cylinder): NAV_TRAFF_AVOID's
-//!   action through [`Vehicle::raise_failsafe`] with PX4's words;
+//!   action through [`crate::vehicle::Vehicle::raise_failsafe`] with PX4's words;
 //! * replans the mission or return being flown when a target's swept zone comes near the route
 //!   and the plan did not already avoid that prediction (a new target, a prediction that moved
 //!   by more than a quarter of the distance, or one whose horizon is half used), at most once
