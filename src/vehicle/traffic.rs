@@ -27,6 +27,8 @@ use nalgebra::Vector3;
 pub const MAX_TARGETS: usize = 25;
 /// A target not heard from for this long is dropped.
 pub const TARGET_TIMEOUT: SimDuration = SimDuration::from_secs(10);
+/// How often the route is checked against the targets' predictions.
+pub const CHECK_EVERY: SimDuration = SimDuration::from_millis(100);
 /// Least simulated time between two traffic replans.
 pub const REPLAN_EVERY: SimDuration = SimDuration::from_secs(2);
 /// Segments of each half circle of a swept zone's polygon.
@@ -160,6 +162,8 @@ pub struct Traffic {
     pub(super) targets: Vec<Target>,
     pub(super) planned: Vec<Planned>,
     pub(super) last_replan: Option<SimTime>,
+    /// When the route was last checked against the predictions.
+    pub(super) last_check: Option<SimTime>,
 }
 
 impl Traffic {

@@ -2,9 +2,9 @@
 //! [`super::traffic`]): a target too close takes NAV_TRAFF_AVOID's action; a swept zone near
 //! the route that the plan did not avoid replans the mission or return being flown.
 
-use super::failsafe::FailsafeCause;
+use super::failsafe::{FailsafeAction, FailsafeCause};
 use super::traffic::{
-    Planned, REPLAN_BACKOFF, REPLAN_EVERY, TRAFFIC_ZONE_LABEL, Target, TrafficReport,
+    CHECK_EVERY, Planned, REPLAN_BACKOFF, REPLAN_EVERY, TRAFFIC_ZONE_LABEL, Target, TrafficReport,
     distance_to_segment, separated, swept_zone,
 };
 use super::{FlightMode, Severity, Vehicle, VehicleEvent};
@@ -134,8 +134,14 @@ impl Vehicle {
             return;
         };
         let cfg = self.cfg.traffic;
-        if let Some(action) = cfg.action() {
-            let text = Self::traffic_alert(&t, d, cfg.action_words());
+        // On the ground a target passing by is only reported (no disarm, no mode change).
+        let (action, words) = if self.heli.on_ground() {
+            (cfg.action().map(|_| FailsafeAction::Warn), "")
+        } else {
+            (cfg.action(), cfg.action_words())
+        };
+        if let Some(action) = action {
+            let text = Self::traffic_alert(&t, d, words);
             self.raise_failsafe(FailsafeCause::Traffic, action, &text, missions, now, events);
         }
     }
@@ -200,9 +206,13 @@ impl Vehicle {
             && self.pending_plan().is_none();
         let recent =
             self.traffic.last_replan.is_some_and(|t| now.saturating_since(t) < REPLAN_EVERY);
-        if !flying_route || recent {
+        // The route check costs targets × plan points: at most every CHECK_EVERY.
+        let checked =
+            self.traffic.last_check.is_some_and(|t| now.saturating_since(t) < CHECK_EVERY);
+        if !flying_route || recent || checked {
             return;
         }
+        self.traffic.last_check = Some(now);
         let Some(t) = self.traffic_to_replan(now) else { return };
         self.traffic.last_replan = Some(now);
         let here = self.pos_ned_m();
