@@ -32,6 +32,7 @@ pub const GROUPS: &[(&str, &str)] = &[
     ("sim", include_str!("../../params/sim.toml")),
     ("failsafe", include_str!("../../params/failsafe.toml")),
     ("failure", include_str!("../../params/failure.toml")),
+    ("traffic", include_str!("../../params/traffic.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).

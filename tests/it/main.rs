@@ -28,6 +28,7 @@ mod smoothing_plan;
 mod smoothing_planner_margin;
 mod support;
 mod telemetry_budget;
+mod traffic;
 mod upload_feasibility;
 mod vehicle_script;
 mod wind;

@@ -2,8 +2,9 @@
 """Benchmark (not a test; `make bench`): achieved speedup of `hexpilot fly --speedup max` on
 every example mission (telemetry encoded as on a link), with the default disturbances and with
 every failure model turned up (STORMY: 10 m/s wind, GPS glitches 60/h, all sensor noise and
-actuator bias/delay on), and the CPU one vehicle uses at `--speedup 1` with the default
-streams. Prints a markdown snippet for docs/benchmarks.md."""
+actuator bias/delay on); a mission with a `<stem>.events.toml` beside it is also flown with its
+scripted events (wind, ADS-B traffic, a fence upload). Also the CPU one vehicle uses at
+`--speedup 1` with the default streams. Prints a markdown snippet for docs/benchmarks.md."""
 import datetime
 import json
 import os
@@ -31,7 +32,8 @@ def machine() -> str:
     return f"{os.cpu_count()} CPUs, {model}, load {os.getloadavg()[0]:.1f}"
 
 
-def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, float, float]:
+def fly_speedups(mission: Path, stormy: bool = False, events: Path | None = None
+                 ) -> tuple[float, float, float, float]:
     """(median wall speedup, min wall speedup, simulated s, best CPU-time speedup): the
     CPU-time figure (simulated time over the process's user+system time) is what the code
     costs whatever else the machine runs."""
@@ -42,6 +44,8 @@ def fly_speedups(mission: Path, stormy: bool = False) -> tuple[float, float, flo
         if stormy:
             (Path(d) / "stormy.params").write_text(STORMY_PARAMS)
             extra = STORMY_ARGS + ["--params", str(Path(d) / "stormy.params")]
+        if events is not None:
+            extra += ["--events", str(events)]
         for _ in range(RUNS):
             r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
             subprocess.run([BIN, "fly", mission, "--report", rep, *extra], check=True,
@@ -84,6 +88,11 @@ def main() -> None:
         smed, slo, ssim_s, scpu = fly_speedups(m, stormy=True)
         print(f"| `{m.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× | {cpu:,.0f}× "
               f"| {ssim_s:.0f} s | {smed:,.0f}× | {slo:,.0f}× | {scpu:,.0f}× |")
+        events = m.with_name(m.stem + ".events.toml")
+        if events.exists():
+            med, lo, sim_s, cpu = fly_speedups(m, events=events)
+            print(f"| `{m.name} --events {events.name}` | {sim_s:.0f} s | {med:,.0f}× | {lo:,.0f}× "
+                  f"| {cpu:,.0f}× | | | | |")
     cpu = idle_cpu_percent()
     print(f"\nOne vehicle at `--speedup 1`, default streams on both links, 30 s: **{cpu:.2f} % of a core**.")
     sys.stdout.flush()
