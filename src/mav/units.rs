@@ -68,6 +68,18 @@ pub fn latlon_e7_in_range(lat_e7: i32, lon_e7: i32) -> bool {
     lat_e7.unsigned_abs() <= 900_000_000 && lon_e7.unsigned_abs() <= 1_800_000_000
 }
 
+/// A MANUAL_CONTROL stick axis (x, y, r: −1000..1000) as a fraction −1..1, clamped; None for
+/// INT16_MAX (the axis is unused).
+pub fn stick_axis(v: i16) -> Option<f64> {
+    (v != i16::MAX).then(|| (f64::from(v) / 1000.0).clamp(-1.0, 1.0))
+}
+
+/// MANUAL_CONTROL z (the throttle, 0..1000 as MAVSDK and QGroundControl send it; 500 is
+/// centred) as a fraction 0..1, clamped; None for INT16_MAX (unused).
+pub fn stick_throttle(v: i16) -> Option<f64> {
+    (v != i16::MAX).then(|| (f64::from(v) / 1000.0).clamp(0.0, 1.0))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

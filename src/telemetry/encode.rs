@@ -40,10 +40,7 @@ pub fn encode(stream: Stream, v: &Snapshot<'_>, now: SimTime) -> MavMessage {
 
 /// HEARTBEAT with PX4 base/custom mode (checklist §9).
 pub fn heartbeat(v: &Snapshot<'_>) -> MavMessage {
-    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-        | MavModeFlag::MAV_MODE_FLAG_AUTO_ENABLED
-        | MavModeFlag::MAV_MODE_FLAG_GUIDED_ENABLED
-        | MavModeFlag::MAV_MODE_FLAG_STABILIZE_ENABLED;
+    let mut base = MavModeFlag::MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mode_flags(v.mode());
     if v.armed() {
         base |= MavModeFlag::MAV_MODE_FLAG_SAFETY_ARMED;
     }
@@ -59,6 +56,44 @@ pub fn heartbeat(v: &Snapshot<'_>) -> MavMessage {
         },
         mavlink_version: 3,
     })
+}
+
+/// HEARTBEAT base_mode flags of a mode, as PX4 sets them (besides CUSTOM_MODE_ENABLED and
+/// SAFETY_ARMED): the stick modes MANUAL_INPUT (+ STABILIZE; Position and Orbit + GUIDED), the
+/// AUTO modes and Offboard AUTO + GUIDED + STABILIZE.
+pub fn mode_flags(mode: FlightMode) -> MavModeFlag {
+    use MavModeFlag as F;
+    let manual = F::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | F::MAV_MODE_FLAG_STABILIZE_ENABLED;
+    match mode {
+        // A helicopter is rotary wing: PX4 adds STABILIZE in Manual too.
+        FlightMode::Manual | FlightMode::Stabilized | FlightMode::Altitude => manual,
+        FlightMode::Position | FlightMode::Orbit => manual | F::MAV_MODE_FLAG_GUIDED_ENABLED,
+        FlightMode::Ready
+        | FlightMode::Takeoff
+        | FlightMode::Hold
+        | FlightMode::Mission
+        | FlightMode::Return
+        | FlightMode::Land
+        | FlightMode::Offboard => {
+            F::MAV_MODE_FLAG_AUTO_ENABLED
+                | F::MAV_MODE_FLAG_GUIDED_ENABLED
+                | F::MAV_MODE_FLAG_STABILIZE_ENABLED
+        }
+    }
+}
+
+/// ORBIT_EXECUTION_STATUS while orbiting (None otherwise): the signed radius (negative
+/// counter-clockwise), the centre and its altitude AMSL (MAV_FRAME_GLOBAL, as PX4).
+pub fn orbit_execution_status(v: &Snapshot<'_>, now: SimTime) -> Option<MavMessage> {
+    let (radius_m, centre) = v.orbit()?;
+    Some(MavMessage::ORBIT_EXECUTION_STATUS(ORBIT_EXECUTION_STATUS_DATA {
+        time_usec: now.as_micros(),
+        radius: radius_m as f32,
+        frame: MavFrame::MAV_FRAME_GLOBAL,
+        x: deg_to_e7(centre.lat_deg),
+        y: deg_to_e7(centre.lon_deg),
+        z: centre.alt_amsl_m as f32,
+    }))
 }
 
 /// SYS_STATUS geofence bit (MAV_SYS_STATUS_GEOFENCE in common.xml): present and enabled while

@@ -33,6 +33,9 @@ impl Vehicle {
         {
             return Err(Refusal(format!("Arming denied: {reason}")));
         }
+        if !force && let Some(reason) = self.sticks_missing(self.mode, now) {
+            return Err(Refusal(format!("Arming denied: {reason}")));
+        }
         self.armed = true;
         let started = match self.mode {
             FlightMode::Mission => self.start_mission(missions, now, &mut events),
@@ -94,6 +97,9 @@ impl Vehicle {
                 "{} mode not supported; use Hold, Mission, Return, Land or Takeoff",
                 mode.name()
             )));
+        }
+        if let Some(reason) = self.external_entry_refusal(mode, now) {
+            return Err(Refusal(format!("{} refused: {reason}", mode.name())));
         }
         let planned = !self.script.is_empty() || self.pending_plan().is_some();
         if mode == self.mode && (mode != FlightMode::Mission || planned) {
@@ -289,7 +295,8 @@ impl Vehicle {
         let op = self.script.current();
         let landing = matches!(op, Some(Op::Land { .. } | Op::Disarm { .. }));
         let taking_off = matches!(op, Some(Op::Climb { target_ned_m, .. })
-            if -target_ned_m.z > alt_m + 0.2);
+            if -target_ned_m.z > alt_m + 0.2)
+            || self.sticks_climbing(now);
         if alt_m > ON_GROUND_BELOW_M || landing || taking_off {
             self.ground.since = None;
             return;

@@ -4,6 +4,7 @@
 //! vehicle is disarmed on the ground.
 
 use super::failsafe::FailsafeConfig;
+use super::manual::ManualConfig;
 use crate::control::Gains;
 use crate::dynamics::{Airframe, PhysicsConfig};
 use crate::params::ParamStore;
@@ -46,6 +47,8 @@ pub struct VehicleConfig {
     pub prearm_checks: bool,
     /// Failsafe actions and timeouts.
     pub failsafe: FailsafeConfig,
+    /// Stick input, stick scaling and orbit limits.
+    pub manual: ManualConfig,
 }
 
 impl VehicleConfig {
@@ -70,6 +73,7 @@ impl VehicleConfig {
             battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,
             prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
             failsafe: FailsafeConfig::from_lookup(&get),
+            manual: ManualConfig::from_lookup(&get),
         }
     }
 

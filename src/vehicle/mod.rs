@@ -14,7 +14,9 @@ pub mod config;
 pub mod external;
 pub mod failsafe;
 pub mod helicopter;
+pub mod manual;
 pub mod modes;
+pub mod orbit;
 pub mod planning;
 pub mod script;
 pub mod snapshot;
@@ -111,6 +113,10 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// The stick input and the Position mode target.
+    manual: manual::ManualState,
+    /// The orbit of Orbit mode (DO_ORBIT).
+    orbit: Option<orbit::Orbit>,
 }
 
 impl Vehicle {
@@ -141,6 +147,8 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            manual: manual::ManualState::default(),
+            orbit: None,
         }
     }
 
@@ -186,11 +194,13 @@ impl Vehicle {
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
     /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
     pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
-        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
         self.now = now;
+        // 0. the modes flown from outside: stick loss, the stick target.
+        let dt_s = now.saturating_since(from).as_secs_f64();
+        self.external_step(now, dt_s, missions, &mut events);
         // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
         self.fly_physics(from, now, &mut events);
         // 2. the script judges the new state: items current and reached, ops done.

@@ -115,6 +115,13 @@ impl<'a> Snapshot<'a> {
         -self.pos_ned_m().z
     }
 
+    /// The orbit being flown: its signed radius (m, negative counter-clockwise) and its centre
+    /// at the orbit's altitude.
+    pub fn orbit(&self) -> Option<(f64, GeoPoint)> {
+        let o = self.vehicle.current_orbit()?;
+        Some((o.signed_radius_m(), self.vehicle.orbit_centre()?))
+    }
+
     /// Heading (yaw) in radians, −π..π, from the attitude.
     pub fn yaw_rad(&self) -> f64 {
         self.att_frd_to_ned().euler_angles().2

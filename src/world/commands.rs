@@ -14,12 +14,14 @@ use crate::telemetry::encode;
 use crate::telemetry::rates::IntervalError;
 use crate::telemetry::scheduler::Stream;
 use crate::time::SimTime;
+use crate::vehicle::orbit::OrbitRequest;
 use crate::vehicle::{FlightMode, Outcome, Severity};
 use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult};
 
 /// MAV_CMD numbers handled here.
 mod id {
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
+    pub const DO_ORBIT: u16 = 34;
     pub const NAV_LAND: u16 = 21;
     pub const NAV_TAKEOFF: u16 = 22;
     pub const DO_SET_MODE: u16 = 176;
@@ -129,6 +131,7 @@ impl World {
             },
             id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
             id::DO_REPOSITION => self.reposition(req, now, out),
+            id::DO_ORBIT => self.orbit(req, out),
             id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
             id::PREFLIGHT_REBOOT_SHUTDOWN => {
                 self.say(
@@ -297,6 +300,32 @@ impl World {
             Err(v) => return v,
         };
         let r = self.vehicle.reposition(t.lat_lon_deg, t.alt_amsl_m, &self.missions, now);
+        self.verdict(r, out)
+    }
+
+    /// DO_ORBIT: param1 radius (sign = direction), param2 speed, param3 yaw behaviour, centre
+    /// (NaN, 0/0 or INT32_MAX: here), param7 altitude AMSL whatever the frame (QGroundControl
+    /// sends MAV_FRAME_GLOBAL, MAVSDK an AMSL altitude in a relative frame; PX4 reads AMSL).
+    fn orbit(&mut self, req: &CommandRequest, out: &mut Vec<Outbound>) -> Verdict {
+        let mut r = *req;
+        if r.int_frame.is_some() {
+            r.int_frame = Some(0);
+            if [r.x, r.y].iter().any(|v| *v == i32::MAX || *v == i32::MIN) {
+                (r.x, r.y) = (0, 0);
+            }
+        }
+        let t = match self.checked_target(&r, "Orbit", out) {
+            Ok(t) => t,
+            Err(v) => return v,
+        };
+        let orbit = OrbitRequest {
+            radius_m: req.param(1).map(f64::from),
+            speed_mps: req.param(2).map(f64::from),
+            yaw: req.param(3).map(|v| v as i32),
+            centre_lat_lon_deg: t.lat_lon_deg,
+            alt_amsl_m: t.alt_amsl_m,
+        };
+        let r = self.vehicle.orbit(&orbit);
         self.verdict(r, out)
     }
 

@@ -31,6 +31,7 @@ use crate::telemetry::encode;
 use crate::telemetry::scheduler::{LinkProfile, Scheduler};
 use crate::time::{SimDuration, SimTime};
 use crate::vehicle::config::VehicleConfig;
+use crate::vehicle::manual::Sticks;
 use crate::vehicle::{LOGIC_TICK, Severity, Vehicle, VehicleEvent};
 #[expect(deprecated, reason = "PING is still sent by MAVSDK")]
 use mavlink::dialects::common::PING_DATA;
@@ -76,7 +77,12 @@ pub struct World {
     statustext_id: u16,
     /// MAVLink 2 signing: the receive gate, SETUP_SIGNING, outgoing signatures.
     signing: signing::Signing,
+    /// When the next ORBIT_EXECUTION_STATUS is due (while orbiting).
+    orbit_status_due: SimTime,
 }
+
+/// ORBIT_EXECUTION_STATUS interval while orbiting (5 Hz).
+pub const ORBIT_STATUS_INTERVAL: SimDuration = SimDuration::from_millis(200);
 
 impl World {
     /// A vehicle standing disarmed at home.
@@ -98,6 +104,7 @@ impl World {
             plan_waits: planning::PlanWaits::default(),
             statustext_id: 0,
             signing: signing::Signing::default(),
+            orbit_status_due: SimTime::ZERO,
         }
     }
 
@@ -225,6 +232,10 @@ impl World {
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => self.handle_params(link, from, msg, now, out),
+            MavMessage::MANUAL_CONTROL(d) if d.target == self.own.system_id => {
+                let events = self.vehicle.manual_input(manual_sticks(d), now);
+                self.apply_vehicle_events(events, out);
+            }
             MavMessage::FILE_TRANSFER_PROTOCOL(d) => {
                 out.extend(ftp::answer(d, from, self.own).map(|m| reply(link, from, m)));
             }
@@ -362,6 +373,7 @@ impl World {
             let events = self.vehicle.tick(t, &self.missions);
             self.apply_vehicle_events(events, out);
             self.emit_telemetry(t, out);
+            self.emit_orbit_status(t, out);
         }
         if self.mission_svc.next_deadline().is_some_and(|d| d <= now) {
             let start = out.len();
@@ -385,6 +397,18 @@ impl World {
                     encode::encode(stream, &snap, t),
                 ));
             }
+        }
+    }
+
+    /// ORBIT_EXECUTION_STATUS to every link every [`ORBIT_STATUS_INTERVAL`] while orbiting.
+    fn emit_orbit_status(&mut self, t: SimTime, out: &mut Vec<Outbound>) {
+        let Some(m) = encode::orbit_execution_status(&self.snapshot(), t) else {
+            self.orbit_status_due = SimTime::ZERO;
+            return;
+        };
+        if t >= self.orbit_status_due {
+            self.orbit_status_due = t + ORBIT_STATUS_INTERVAL;
+            out.push(Outbound::msg(Dest::AllLinks, m));
         }
     }
 
@@ -456,6 +480,18 @@ impl World {
             out.push(Outbound::msg(Dest::AllLinks, m));
         }
     }
+}
+
+/// MANUAL_CONTROL's axes as sticks (an unused axis, INT16_MAX, counts as centred).
+fn manual_sticks(d: &mavlink::dialects::common::MANUAL_CONTROL_DATA) -> Sticks {
+    use crate::mav::units::{stick_axis, stick_throttle};
+    let c = Sticks::CENTRED;
+    Sticks::new(
+        stick_axis(d.x).unwrap_or(c.x),
+        stick_axis(d.y).unwrap_or(c.y),
+        stick_throttle(d.z).unwrap_or(c.z),
+        stick_axis(d.r).unwrap_or(c.r),
+    )
 }
 
 /// A service's reply: to the peer that asked, except STATUSTEXT, which every ground station
