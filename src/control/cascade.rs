@@ -29,6 +29,23 @@ pub struct Setpoint {
     pub yaw_ref_rad: f64,
 }
 
+/// What the stabilisers and the collective should achieve when flying an attitude directly
+/// (no position or velocity loop): the attitude path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudeSetpoint {
+    /// Roll reference, rad (clamped to ±tilt_max).
+    pub roll_rad: f64,
+    /// Pitch reference, rad (clamped to ±tilt_max).
+    pub pitch_rad: f64,
+    /// Heading reference, rad (0 = north, positive east).
+    pub yaw_rad: f64,
+    /// Reference rates (feed-forward for the stabilisers' and yaw loop's D terms), rad/s,
+    /// used as Euler rates (roll, pitch, heading).
+    pub rate_ref_radps: Vector3<f64>,
+    /// Body-axis thrust fraction 0..1: the rotor is asked for `2·thrust·m·g` (0.5 hovers).
+    pub thrust_frac: f64,
+}
+
 /// The terms of every loop in the last update (debug telemetry, tests).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct ControlTerms {
@@ -163,42 +180,88 @@ impl CascadeController {
         let err = sp.alt_ref_m - alt;
         let h = self.height.update_with_rate(err, -vel.z, sp.climb_ref_mps, dt_s, freeze);
         let accel_ne = self.velocity_accel(sp, &vel, dt_s, freeze);
-        let alpha = self.attitude_accel(sp, sensed, accel_ne, dt_s, freeze);
-
-        let af = &self.airframe;
-        let rc = &self.coeffs;
-        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&vel).z;
+        let tilt_ref = self.tilt_for(accel_ne, sensed.heading_cos_sin());
+        let alpha =
+            self.attitude_accel(tilt_ref, sp.yaw_ref_rad, &Vector3::zeros(), sensed, dt_s, freeze);
         // cos φ·cos θ is the (3,3) element of the rotation matrix: 1 − 2(x² + y²).
         let q = &sensed.att_frd_to_ned;
         let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
-        let (collective, thrust_n) =
-            mixer::collective(af, rc, h.output, tilt_cos, speed_frac, body_w);
-        let rate = &sensed.rate_frd_radps;
-        let (cr, cp, ct) = mixer::moments(af, rc, &alpha, rate, speed_frac, thrust_n);
         self.terms.height = h;
-        Ok(Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
-            .clamped())
+        Ok(self.mix(sensed, h.output, tilt_cos, &alpha, speed_frac))
     }
 
-    /// The stabilisers (roll, pitch towards the tilt for `accel_ne`) and the yaw loop: body
-    /// angular acceleration, rad/s².
+    /// One control step of the attitude path: the stabilisers and the yaw loop towards `sp`'s
+    /// angles, the collective from its thrust (not tilt-compensated: the thrust is along the
+    /// body axis, as PX4's attitude setpoint). Integrators are frozen while `on_ground`.
+    ///
+    /// # Errors
+    /// A non-finite state or setpoint (memory unchanged).
+    pub fn update_attitude(
+        &mut self,
+        sp: &AttitudeSetpoint,
+        sensed: &RigidBodyState,
+        speed_frac: f64,
+        on_ground: bool,
+        dt_s: f64,
+    ) -> Result<Actuators, ControlError> {
+        if !sensed.is_finite() {
+            return Err(ControlError::NonFiniteState);
+        }
+        let r = &sp.rate_ref_radps;
+        let v = [sp.roll_rad, sp.pitch_rad, sp.yaw_rad, r.x, r.y, r.z, sp.thrust_frac];
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(ControlError::NonFiniteSetpoint);
+        }
+        let lim = self.gains.tilt_max_rad;
+        let tilt_ref = (sp.roll_rad.clamp(-lim, lim).tan(), sp.pitch_rad.clamp(-lim, lim).tan());
+        let alpha = self.attitude_accel(tilt_ref, sp.yaw_rad, r, sensed, dt_s, on_ground);
+        // Thrust 2·t·m·g along the body axis: the mixer's vertical acceleration at tilt 1.
+        let accel_up = (2.0 * sp.thrust_frac.clamp(0.0, 1.0) - 1.0) * GRAVITY_MPS2;
+        self.terms.height = PidOutput::default();
+        Ok(self.mix(sensed, accel_up, 1.0, &alpha, speed_frac))
+    }
+
+    /// Collective for vertical acceleration `accel_up` at `tilt_cos`, cyclic and tail for body
+    /// angular acceleration `alpha`.
+    fn mix(
+        &self,
+        sensed: &RigidBodyState,
+        accel_up: f64,
+        tilt_cos: f64,
+        alpha: &Vector3<f64>,
+        speed_frac: f64,
+    ) -> Actuators {
+        let af = &self.airframe;
+        let rc = &self.coeffs;
+        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&sensed.vel_ned_mps).z;
+        let (collective, thrust_n) =
+            mixer::collective(af, rc, accel_up, tilt_cos, speed_frac, body_w);
+        let rate = &sensed.rate_frd_radps;
+        let (cr, cp, ct) = mixer::moments(af, rc, alpha, rate, speed_frac, thrust_n);
+        Actuators { collective, cyclic_roll: cr, cyclic_pitch: cp, tail: ct, rotor_on: true }
+            .clamped()
+    }
+
+    /// The stabilisers (roll, pitch towards the tilt with tangents `tilt_ref`) and the yaw loop
+    /// (towards `yaw_ref_rad`), with reference rates `rate_ref`: body angular acceleration,
+    /// rad/s².
     fn attitude_accel(
         &mut self,
-        sp: &Setpoint,
+        (tan_roll_ref, tan_pitch_ref): (f64, f64),
+        yaw_ref_rad: f64,
+        rate_ref: &Vector3<f64>,
         sensed: &RigidBodyState,
-        accel_ne: Vector2<f64>,
         dt_s: f64,
         freeze: bool,
     ) -> Vector3<f64> {
         let rate = sensed.rate_frd_radps;
-        let (tan_roll_ref, tan_pitch_ref) = self.tilt_for(accel_ne, sensed.heading_cos_sin());
         let (tan_roll, tan_pitch) = tilt_tangents(sensed);
         let roll_err = angle_difference(tan_roll_ref, tan_roll);
         let pitch_err = angle_difference(tan_pitch_ref, tan_pitch);
-        let r = self.roll.update_with_rate(roll_err, rate.x, 0.0, dt_s, freeze);
-        let p = self.pitch.update_with_rate(pitch_err, rate.y, 0.0, dt_s, freeze);
-        let y_err = wrap_angle_rad(sp.yaw_ref_rad - sensed.yaw_rad());
-        let y = self.yaw.update_with_rate(y_err, rate.z, 0.0, dt_s, freeze);
+        let r = self.roll.update_with_rate(roll_err, rate.x, rate_ref.x, dt_s, freeze);
+        let p = self.pitch.update_with_rate(pitch_err, rate.y, rate_ref.y, dt_s, freeze);
+        let y_err = wrap_angle_rad(yaw_ref_rad - sensed.yaw_rad());
+        let y = self.yaw.update_with_rate(y_err, rate.z, rate_ref.z, dt_s, freeze);
         self.terms.roll = r;
         self.terms.pitch = p;
         self.terms.yaw = y;

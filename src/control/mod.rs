@@ -10,7 +10,7 @@ pub mod gains;
 pub mod mixer;
 pub mod pid;
 
-pub use cascade::{CascadeController, ControlTerms, Setpoint, wrap_angle_rad};
+pub use cascade::{AttitudeSetpoint, CascadeController, ControlTerms, Setpoint, wrap_angle_rad};
 pub use gains::{Gains, GuidanceGains};
 pub use pid::{Pid, PidGains, PidOutput};
 

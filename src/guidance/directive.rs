@@ -1,7 +1,7 @@
 //! What the vehicle asks of the closed-loop helicopter each physics step.
 
 use super::path::RefPath;
-use super::target::TrackTarget;
+use super::target::{AttitudeTarget, TrackTarget};
 use crate::time::SimTime;
 use nalgebra::Vector3;
 
@@ -34,6 +34,9 @@ pub enum Directive<'a> {
     },
     /// Track a target set from outside (offboard setpoint, sticks, orbit), re-sent every step.
     Track(TrackTarget),
+    /// Fly an attitude and thrust set from outside (offboard attitude setpoint, sticks),
+    /// re-sent every step: the stabilisers and the collective, no position or velocity loop.
+    Attitude(AttitudeTarget),
     /// Descend at a bounded rate over (north, east) until ground contact, then idle.
     Land {
         /// North of the landing point, m.
@@ -54,6 +57,7 @@ impl Directive<'_> {
             Directive::FollowPath { path, start } => (4, start.as_micros(), path.len()),
             Directive::Land { .. } => (5, 0, 0),
             Directive::Track(_) => (6, 0, 0),
+            Directive::Attitude(_) => (7, 0, 0),
         }
     }
 }

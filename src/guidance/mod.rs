@@ -12,7 +12,7 @@ pub use directive::Directive;
 pub use follower::{PathFollower, PathStatus};
 pub use path::{RefPath, RefPoint};
 pub use profile::{ProfileSpec, trapezoid_path};
-pub use target::TrackTarget;
+pub use target::{AttitudeTarget, TrackTarget};
 
 /// Why a reference path was rejected.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]

@@ -7,12 +7,14 @@
 //! zero); [`Helicopter::advance`] runs every step that ends inside the interval it is given, so
 //! consecutive calls never drift and never split a step.
 
-use crate::control::{CascadeController, ControlError, Gains, Setpoint};
+use crate::control::{
+    AttitudeSetpoint, CascadeController, ControlError, Gains, Setpoint, wrap_angle_rad,
+};
 use crate::dynamics::{
     Actuators, Airframe, Disturbances, HeliModel, PhysicsConfig, RigidBodyState,
 };
 use crate::guidance::follower::{PathFollower, PathStatus, hold_setpoint};
-use crate::guidance::{Directive, TrackTarget};
+use crate::guidance::{AttitudeTarget, Directive, TrackTarget};
 use crate::time::{SimDuration, SimTime};
 use nalgebra::Vector3;
 
@@ -47,6 +49,8 @@ pub struct Helicopter {
     follower: PathFollower,
     mode_key: (u8, u64, usize),
     yaw_hold_rad: f64,
+    /// The attitude path's reference (roll, pitch, heading), rad: where body rates turn it.
+    att_ref_rad: Vector3<f64>,
     touched_down: bool,
 }
 
@@ -80,6 +84,7 @@ impl Helicopter {
             follower: PathFollower::new(),
             mode_key: (u8::MAX, 0, 0),
             yaw_hold_rad: 0.0,
+            att_ref_rad: Vector3::zeros(),
             touched_down: false,
         }
     }
@@ -140,18 +145,17 @@ impl Helicopter {
             self.mode_key = key;
             self.follower = PathFollower::new();
             self.yaw_hold_rad = self.sensed.yaw_rad();
+            let (roll, pitch, yaw) = self.sensed.euler_rad();
+            self.att_ref_rad = Vector3::new(roll, pitch, yaw);
             self.touched_down = false;
         }
         self.sensed = self.dist.sense(self.model.state());
-        let act = match self.setpoint(cmd, t) {
-            Some(sp) => self.ctrl.update(
-                &sp,
-                &self.sensed,
-                self.model.rotor_speed_frac(),
-                self.model.on_ground(),
-                self.dt_s,
-            )?,
-            None => self.fixed_actuators(cmd),
+        let act = if let Directive::Attitude(target) = cmd {
+            let sp = self.attitude_setpoint(target);
+            let (speed, ground) = (self.model.rotor_speed_frac(), self.model.on_ground());
+            self.ctrl.update_attitude(&sp, &self.sensed, speed, ground, self.dt_s)?
+        } else {
+            self.flying_actuators(cmd, t)?
         };
         self.applied = self.dist.actuate(&act);
         let wind = self.dist.wind_ned_mps();
@@ -162,12 +166,62 @@ impl Helicopter {
         Ok(())
     }
 
+    /// The actuators for every directive but the attitude path.
+    fn flying_actuators(&mut self, cmd: &Directive, t: SimTime) -> Result<Actuators, StepError> {
+        Ok(match self.setpoint(cmd, t) {
+            Some(sp) => self.ctrl.update(
+                &sp,
+                &self.sensed,
+                self.model.rotor_speed_frac(),
+                self.model.on_ground(),
+                self.dt_s,
+            )?,
+            None => self.fixed_actuators(cmd),
+        })
+    }
+
+    /// The attitude path's setpoint for `target`: the quaternion's angles (its rates as
+    /// feed-forward), or the reference turned by the body rates for one step (roll and pitch
+    /// within ±tilt_max, the yaw rate within ±yaw_rate_max).
+    fn attitude_setpoint(&mut self, target: &AttitudeTarget) -> AttitudeSetpoint {
+        let g = &self.gains;
+        let [p, q, r] = target.rate_frd_radps;
+        let yaw_rate = r.map(|r| r.clamp(-g.yaw_rate_max_radps, g.yaw_rate_max_radps));
+        let rate = Vector3::new(p.unwrap_or(0.0), q.unwrap_or(0.0), yaw_rate.unwrap_or(0.0));
+        let lim = g.tilt_max_rad;
+        match target.att_frd_to_ned {
+            Some(att) => {
+                let (roll, pitch, yaw) = att.euler_angles();
+                self.att_ref_rad = Vector3::new(roll.clamp(-lim, lim), pitch.clamp(-lim, lim), yaw);
+            }
+            None => {
+                let a = &mut self.att_ref_rad;
+                a.x = (a.x + rate.x * self.dt_s).clamp(-lim, lim);
+                a.y = (a.y + rate.y * self.dt_s).clamp(-lim, lim);
+                a.z = wrap_angle_rad(a.z + rate.z * self.dt_s);
+            }
+        }
+        let a = self.att_ref_rad;
+        // A reference held at the tilt limit no longer turns: no rate feed-forward there.
+        let stop = |angle: f64, rate: f64| {
+            if angle.abs() >= lim && angle * rate > 0.0 { 0.0 } else { rate }
+        };
+        let rate = Vector3::new(stop(a.x, rate.x), stop(a.y, rate.y), rate.z);
+        AttitudeSetpoint {
+            roll_rad: a.x,
+            pitch_rad: a.y,
+            yaw_rad: a.z,
+            rate_ref_radps: rate,
+            thrust_frac: target.thrust(),
+        }
+    }
+
     /// The setpoint for a flying command, or None for fixed actuators.
     fn setpoint(&mut self, cmd: &Directive, now: SimTime) -> Option<Setpoint> {
         let pos = self.sensed.pos_ned_m;
         let g = &self.gains.guidance;
         match *cmd {
-            Directive::MotorsOff | Directive::Idle => None,
+            Directive::MotorsOff | Directive::Idle | Directive::Attitude(_) => None,
             Directive::HoldPosition { pos_ned_m, yaw_rad } => {
                 Some(self.hold(&pos_ned_m, &pos, yaw_rad))
             }

@@ -9,6 +9,7 @@ mod dynamics_physics;
 mod ground_rules;
 mod mission_files;
 mod mission_protocol;
+mod offboard_attitude;
 mod one_interpreter;
 mod params_apply;
 mod params_files;
