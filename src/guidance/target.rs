@@ -4,6 +4,21 @@
 //! `type_mask`: what is `None` is not controlled by the target (the helicopter keeps what it
 //! has, e.g. the altitude it is at).
 //!
+//! How `Track` is flown (`crate::vehicle::helicopter`), for every helper that sets one:
+//! * a position is held (horizontal error × `HCTL_POS_P`, at most `HCTL_REPOS_V`; the altitude
+//!   is the target's); a velocity with it is added as feed-forward;
+//! * a velocity without a position is flown as given, horizontally and vertically: the
+//!   altitude reference is a virtual one that moves at the asked climb rate from where the
+//!   vehicle was, so vz is tracked (0 holds the altitude it is at);
+//! * an acceleration is a feed-forward on the velocity loops (horizontal) and the height loop
+//!   (vertical); alone (no position, no velocity) it is flown from the velocity the vehicle
+//!   has, integrated, as PX4 does for an acceleration-only setpoint;
+//! * the heading is the target's yaw; else a yaw rate turns a virtual heading at that rate;
+//!   else the heading is kept;
+//! * the helicopter's limits apply to every part: tilt (`HCTL_TILT_MAX`), climb and descent
+//!   (`HCTL_CLIMB_MAX`, `HCTL_DESC_MAX`), yaw rate (`HCTL_YAW_RMAX`), horizontal speed
+//!   (`MPC_XY_VEL_MAX`, applied by the offboard decoder).
+//!
 //! `Attitude` drives the stabilisers directly (no position or velocity loop): roll and pitch
 //! from the quaternion (or integrated from body rates), heading from the quaternion (or a yaw
 //! rate), collective from the thrust (see [`AttitudeTarget::thrust_frac`]).

@@ -6,6 +6,7 @@ pub mod mission_protocol;
 pub mod mission_upload;
 pub mod mission_wire;
 pub mod param_protocol;
+pub mod setpoint;
 pub mod signing;
 
 pub use crate::mav::{MavId, units as convert};

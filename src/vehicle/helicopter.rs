@@ -51,8 +51,14 @@ pub struct Helicopter {
     yaw_hold_rad: f64,
     /// The attitude path's reference (roll, pitch, heading), rad: where body rates turn it.
     att_ref_rad: Vector3<f64>,
+    /// A velocity target's virtual altitude reference, m above home (None: not flying one).
+    track_alt_ref_m: Option<f64>,
     touched_down: bool,
 }
+
+/// Largest distance between a velocity target's virtual altitude reference and the altitude
+/// the vehicle is at, m.
+const VIRTUAL_ALT_LEAD_M: f64 = 3.0;
 
 impl Helicopter {
     /// A helicopter at `start_pos_ned_m` over ground at NED down 0 (home level), heading north.
@@ -85,6 +91,7 @@ impl Helicopter {
             mode_key: (u8::MAX, 0, 0),
             yaw_hold_rad: 0.0,
             att_ref_rad: Vector3::zeros(),
+            track_alt_ref_m: None,
             touched_down: false,
         }
     }
@@ -147,6 +154,7 @@ impl Helicopter {
             self.yaw_hold_rad = self.sensed.yaw_rad();
             let (roll, pitch, yaw) = self.sensed.euler_rad();
             self.att_ref_rad = Vector3::new(roll, pitch, yaw);
+            self.track_alt_ref_m = None;
             self.touched_down = false;
         }
         self.sensed = self.dist.sense(self.model.state());
@@ -249,26 +257,74 @@ impl Helicopter {
         }
     }
 
-    /// The setpoint for an outside target: a position is held (its velocity, if any, added as
-    /// feed-forward); a velocity alone is flown at the altitude the vehicle is at, with the
-    /// vertical part as climb rate. The heading is the target's, else kept.
-    fn track(&self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
-        let yaw = target.yaw_rad.unwrap_or(self.yaw_hold_rad);
-        let vel = target.vel_ned_mps.unwrap_or_else(Vector3::zeros);
-        match target.pos_ned_m {
-            Some(p) => {
+    /// The setpoint for an outside target, as `crate::guidance::target` documents: a position
+    /// is held (a velocity with it is feed-forward); a velocity alone is flown with a virtual
+    /// altitude reference moving at its climb rate; an acceleration is feed-forward (alone: from
+    /// the velocity the vehicle has); the heading is the target's, turned by its yaw rate, or
+    /// kept. Feed-forwards enter as leads on the loops' references: an acceleration `a` adds
+    /// `a/K_v` to the velocity reference (the velocity loop's P gain) and `a_up/K_d` to the
+    /// climb-rate reference (the height loop's D gain); a yaw rate `r` leads the heading by
+    /// `r·K_d/K_p` of the yaw loop, so the loops give `a` and `r` in steady state.
+    fn track(&mut self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
+        let g = self.gains;
+        let yaw = self.track_yaw(target);
+        let acc = target.acc_ned_mps2.unwrap_or_else(Vector3::zeros);
+        let climb_lim = |c: f64| c.clamp(-g.descent_max_mps, g.climb_max_mps);
+        let mut sp = match (target.pos_ned_m, target.vel_ned_mps) {
+            (Some(p), vel) => {
+                self.track_alt_ref_m = None;
                 let mut sp = self.hold(&p, pos, yaw);
-                sp.vel_ref_ne_mps += vel.xy();
-                sp.climb_ref_mps = -vel.z;
+                if let Some(v) = vel {
+                    sp.vel_ref_ne_mps += v.xy();
+                    sp.climb_ref_mps = climb_lim(-v.z);
+                }
                 sp
             }
-            None => Setpoint {
-                alt_ref_m: -pos.z,
-                climb_ref_mps: -vel.z,
-                vel_ref_ne_mps: vel.xy(),
-                yaw_ref_rad: yaw,
-            },
+            (None, vel) => {
+                // A velocity as asked; an acceleration alone from the velocity the vehicle has.
+                let v = vel.unwrap_or(self.sensed.vel_ned_mps);
+                let climb = climb_lim(-v.z);
+                let alt_ref_m = self.virtual_alt_m(-pos.z, climb);
+                Setpoint {
+                    alt_ref_m,
+                    climb_ref_mps: climb,
+                    vel_ref_ne_mps: v.xy(),
+                    yaw_ref_rad: yaw,
+                }
+            }
+        };
+        if g.velocity.kp > 0.0 {
+            sp.vel_ref_ne_mps += acc.xy() / g.velocity.kp;
         }
+        if g.height.kd > 0.0 {
+            sp.climb_ref_mps += -acc.z / g.height.kd;
+        }
+        sp
+    }
+
+    /// The virtual altitude reference of a velocity target: moves at `climb_mps` from the
+    /// altitude the vehicle had when the velocity target began, never more than
+    /// [`VIRTUAL_ALT_LEAD_M`] from the altitude it is at (no wind-up when it cannot follow), m.
+    fn virtual_alt_m(&mut self, alt_m: f64, climb_mps: f64) -> f64 {
+        let r = self.track_alt_ref_m.unwrap_or(alt_m) + climb_mps * self.dt_s;
+        let r = r.clamp(alt_m - VIRTUAL_ALT_LEAD_M, alt_m + VIRTUAL_ALT_LEAD_M);
+        self.track_alt_ref_m = Some(r);
+        r
+    }
+
+    /// The heading reference of a target: its yaw; else a virtual heading turned by its yaw
+    /// rate (within ±`HCTL_YAW_RMAX`), led by the yaw loop's steady lag; else the kept heading.
+    fn track_yaw(&mut self, target: &TrackTarget) -> f64 {
+        let g = &self.gains;
+        if let Some(yaw) = target.yaw_rad {
+            self.yaw_hold_rad = yaw;
+            return yaw;
+        }
+        let Some(rate) = target.yaw_rate_radps else { return self.yaw_hold_rad };
+        let rate = rate.clamp(-g.yaw_rate_max_radps, g.yaw_rate_max_radps);
+        self.yaw_hold_rad = wrap_angle_rad(self.yaw_hold_rad + rate * self.dt_s);
+        let lead = if g.yaw.kp > 0.0 { rate * g.yaw.kd / g.yaw.kp } else { 0.0 };
+        wrap_angle_rad(self.yaw_hold_rad + lead)
     }
 
     fn hold(&self, target: &Vector3<f64>, pos: &Vector3<f64>, yaw_rad: f64) -> Setpoint {
