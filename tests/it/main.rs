@@ -10,6 +10,7 @@ mod ground_rules;
 mod manual;
 mod mission_files;
 mod mission_protocol;
+mod offboard_attitude;
 mod one_interpreter;
 mod orbit;
 mod params_apply;
