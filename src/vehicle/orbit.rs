@@ -19,10 +19,6 @@ pub const SPEED_MAX_MPS: f64 = 10.0;
 pub const SPEED_DEFAULT_MPS: f64 = 1.0;
 /// Radial distance from the circle beyond which the vehicle approaches it first, m.
 pub const APPROACH_M: f64 = 5.0;
-/// How long the velocity loop lags behind a velocity target that turns, s: the centripetal
-/// acceleration times this is added towards the centre as velocity feed-forward (the
-/// helicopter does not fly acceleration feed-forward), so that the orbit does not drift out.
-const TURN_LAG_S: f64 = 0.7;
 
 /// ORBIT_YAW_BEHAVIOUR.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -100,8 +96,7 @@ impl Orbit {
         let tangent = Vector2::new(-out.y, out.x) * self.speed_mps;
         let approaching = (dist - self.radius_m).abs() > APPROACH_M;
         let omega = self.speed_mps / self.radius_m;
-        let inward = -out * (self.speed_mps * omega).abs() * TURN_LAG_S;
-        let vel = if approaching { Vector2::zeros() } else { tangent + inward };
+        let vel = if approaching { Vector2::zeros() } else { tangent };
         let (yaw, rate) = match self.yaw {
             _ if approaching => (None, None),
             OrbitYaw::FrontToCentre => (Some((-out.y).atan2(-out.x)), Some(omega)),
