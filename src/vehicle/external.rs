@@ -11,7 +11,14 @@ use crate::time::SimTime;
 impl Vehicle {
     /// Whether `mode` (an external one) can be entered at all.
     pub(super) fn external_mode_supported(&self, mode: FlightMode) -> bool {
-        matches!(mode, FlightMode::Position | FlightMode::Orbit)
+        matches!(
+            mode,
+            FlightMode::Position
+                | FlightMode::Orbit
+                | FlightMode::Altitude
+                | FlightMode::Stabilized
+                | FlightMode::Manual
+        )
     }
 
     /// Why a supported external `mode` cannot be entered now, if so: a stick mode without
@@ -24,7 +31,8 @@ impl Vehicle {
     }
 
     /// The external modes' part of a tick ending at `now` (`dt_s` long), before the physics:
-    /// the manual control loss detector and the Position mode target.
+    /// the manual control loss detector, the Position mode target and the attitude stick
+    /// modes' directive.
     pub(super) fn external_step(
         &mut self,
         now: SimTime,
@@ -34,6 +42,7 @@ impl Vehicle {
     ) {
         self.watch_manual_input(now, missions, events);
         self.position_step(now, dt_s);
+        self.attitude_modes_step(now, dt_s);
     }
 
     /// The directive for the external mode being flown, or None (no external mode, or nothing
@@ -42,6 +51,9 @@ impl Vehicle {
         match self.mode {
             FlightMode::Position => self.position_directive(),
             FlightMode::Orbit => self.orbit_directive(),
+            FlightMode::Altitude | FlightMode::Stabilized | FlightMode::Manual => {
+                self.attitude_modes_directive()
+            }
             _ => None,
         }
     }

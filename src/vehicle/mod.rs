@@ -15,6 +15,7 @@ pub mod external;
 pub mod failsafe;
 pub mod helicopter;
 pub mod manual;
+pub mod manual_attitude;
 pub mod modes;
 pub mod orbit;
 pub mod planning;
@@ -117,6 +118,8 @@ pub struct Vehicle {
     manual: manual::ManualState,
     /// The orbit of Orbit mode (DO_ORBIT).
     orbit: Option<orbit::Orbit>,
+    /// Altitude, Stabilized and Manual: the heading and altitude references.
+    attitude_modes: manual_attitude::AttitudeModeState,
 }
 
 impl Vehicle {
@@ -149,6 +152,7 @@ impl Vehicle {
             ground: commander::GroundWatch::default(),
             manual: manual::ManualState::default(),
             orbit: None,
+            attitude_modes: manual_attitude::AttitudeModeState::default(),
         }
     }
 

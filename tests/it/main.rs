@@ -8,6 +8,7 @@ mod dynamics_params;
 mod dynamics_physics;
 mod ground_rules;
 mod manual;
+mod manual_attitude;
 mod mission_files;
 mod mission_protocol;
 mod offboard_attitude;

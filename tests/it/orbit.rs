@@ -67,6 +67,8 @@ fn orbit_radius_error_under_2m_at_steady_state_in_the_commanded_direction() {
             last = a;
         }
         assert!(worst < 2.0, "radius {radius}: error up to {worst:.2} m");
+        let mean_r = mean_r / 600.0;
+        assert!((mean_r - radius.abs()).abs() < 0.5, "radius {radius}: mean {mean_r:.2} m");
         // 60 s at `speed` around 2πr: the angle turned, clockwise positive (N → E).
         let want = speed * 60.0 / radius.abs() * radius.signum();
         assert!(
