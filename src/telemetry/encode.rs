@@ -35,6 +35,7 @@ pub fn encode(stream: Stream, v: &Snapshot<'_>, now: SimTime) -> MavMessage {
         Stream::VfrHud => vfr_hud(v),
         Stream::BatteryStatus => battery_status(v),
         Stream::MissionCurrent => mission_current(v),
+        Stream::CurrentMode => super::modes::current_mode(v),
     }
 }
 

@@ -2,6 +2,7 @@
 //! per-link budget of [`rates`]), the bounded queue in front of a link ([`outbox`]) and how the
 //! vehicle state becomes MAVLink messages ([`encode`]). All pure.
 pub mod encode;
+pub mod modes;
 pub mod outbox;
 pub mod rates;
 pub mod scheduler;

@@ -47,9 +47,8 @@ pub fn min_interval(s: Stream) -> SimDuration {
         Heartbeat => HEARTBEAT_INTERVAL,
         Attitude | AttitudeQuaternion | GlobalPositionInt | LocalPositionNed | GpsRawInt
         | VfrHud => FAST_FLOOR,
-        SysStatus | ExtendedSysState | MissionCurrent | HomePosition | BatteryStatus => {
-            STATUS_FLOOR
-        }
+        SysStatus | ExtendedSysState | MissionCurrent | HomePosition | BatteryStatus
+        | CurrentMode => STATUS_FLOOR,
     }
 }
 

@@ -33,10 +33,12 @@ pub enum Stream {
     HomePosition,
     /// EXTENDED_SYS_STATE (245).
     ExtendedSysState,
+    /// CURRENT_MODE (436).
+    CurrentMode,
 }
 
 /// Every stream, in a fixed order (the order due messages are emitted in).
-pub const ALL_STREAMS: [Stream; 12] = [
+pub const ALL_STREAMS: [Stream; 13] = [
     Stream::Heartbeat,
     Stream::SysStatus,
     Stream::ExtendedSysState,
@@ -49,6 +51,7 @@ pub const ALL_STREAMS: [Stream; 12] = [
     Stream::VfrHud,
     Stream::BatteryStatus,
     Stream::MissionCurrent,
+    Stream::CurrentMode,
 ];
 
 impl Stream {
@@ -67,6 +70,7 @@ impl Stream {
             Stream::BatteryStatus => 147,
             Stream::HomePosition => 242,
             Stream::ExtendedSysState => 245,
+            Stream::CurrentMode => 436,
         }
     }
 
@@ -94,7 +98,7 @@ pub fn default_rate_hz(profile: LinkProfile, s: Stream) -> f64 {
     use Stream::*;
     match (profile, s) {
         (_, Heartbeat) | (_, MissionCurrent) => 1.0,
-        (_, HomePosition) | (_, BatteryStatus) => 0.5,
+        (_, HomePosition) | (_, BatteryStatus) | (_, CurrentMode) => 0.5,
         (LinkProfile::Normal, SysStatus | ExtendedSysState | GpsRawInt) => 1.0,
         (LinkProfile::Normal, GlobalPositionInt | LocalPositionNed) => 5.0,
         (LinkProfile::Normal, Attitude) => 15.0,

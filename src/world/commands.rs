@@ -18,6 +18,18 @@ use crate::vehicle::orbit::OrbitRequest;
 use crate::vehicle::{FlightMode, Outcome, Severity};
 use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult};
 
+/// REQUEST_MESSAGE for AVAILABLE_MODES: every mode (index 0 or unset) or the one asked for.
+fn available_modes(index: Option<f32>) -> Verdict {
+    let index = index.unwrap_or(0.0);
+    let modes = (index >= 0.0 && index.fract() == 0.0)
+        .then(|| crate::telemetry::modes::available_modes(index as u32))
+        .flatten();
+    match modes {
+        Some(ms) => ms.into_iter().fold(Verdict::accepted(), Verdict::then),
+        None => Verdict::with(MavResult::MAV_RESULT_DENIED),
+    }
+}
+
 /// MAV_CMD numbers handled here.
 mod id {
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
@@ -43,6 +55,8 @@ mod id {
 const MSG_AUTOPILOT_VERSION: u32 = 148;
 /// MAVLink id of PROTOCOL_VERSION.
 const MSG_PROTOCOL_VERSION: u32 = 300;
+/// MAVLink id of AVAILABLE_MODES (REQUEST_MESSAGE param2: the mode index, 0 = all).
+const MSG_AVAILABLE_MODES: u32 = 435;
 
 /// "Force" magic number in COMPONENT_ARM_DISARM param2.
 const ARM_FORCE_MAGIC: f32 = 21196.0;
@@ -106,6 +120,9 @@ impl World {
         out: &mut Vec<Outbound>,
     ) -> Verdict {
         match req.command {
+            id::REQUEST_MESSAGE if req.param(1) == Some(MSG_AVAILABLE_MODES as f32) => {
+                available_modes(req.param(2))
+            }
             id::REQUEST_MESSAGE => self.request_message(req.param(1), now),
             id::REQUEST_AUTOPILOT_CAPABILITIES => self.request_message(Some(148.0), now),
             id::REQUEST_PROTOCOL_VERSION => self.request_message(Some(300.0), now),

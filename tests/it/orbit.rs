@@ -220,3 +220,47 @@ fn manual_control_for_another_system_is_ignored() {
     assert_eq!(hb.custom_mode, 3 << 16);
     assert!(hb.base_mode.contains(MavModeFlag::MAV_MODE_FLAG_MANUAL_INPUT_ENABLED));
 }
+
+#[test]
+fn available_modes_list_every_mode_and_current_mode_follows_the_mode() {
+    let mut w = World::new(WorldConfig {
+        own: ME,
+        home: HOME,
+        links: vec![LinkProfile::Normal],
+        params: ParamStore::from_embedded().expect("params"),
+        missions: MissionStore::new(),
+    });
+    let req = |index: f32| [435.0, index, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let out = send(&mut w, command_long(MavCmd::MAV_CMD_REQUEST_MESSAGE, ME, req(0.0)));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_ACCEPTED));
+    let modes: Vec<_> = msgs(&out)
+        .into_iter()
+        .filter_map(|m| match m {
+            MavMessage::AVAILABLE_MODES(a) => Some(a),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(modes.len(), FlightMode::ALL.len());
+    for (i, (m, mode)) in modes.iter().zip(FlightMode::ALL).enumerate() {
+        assert_eq!((m.mode_index as usize, m.number_modes as usize), (i + 1, modes.len()));
+        assert_eq!(m.custom_mode, mode.px4_custom_mode());
+        let name: Vec<u8> = m.mode_name.iter().copied().take_while(|b| *b != 0).collect();
+        assert_eq!(name, mode.name().as_bytes());
+    }
+    let position = modes.iter().find(|m| m.custom_mode == 3 << 16).expect("Position listed");
+    assert_eq!(position.standard_mode, MavStandardMode::MAV_STANDARD_MODE_POSITION_HOLD);
+    let out = send(&mut w, command_long(MavCmd::MAV_CMD_REQUEST_MESSAGE, ME, req(3.0)));
+    assert_eq!(
+        msgs(&out).iter().filter(|m| matches!(m, MavMessage::AVAILABLE_MODES(_))).count(),
+        1
+    );
+    let out = send(&mut w, command_long(MavCmd::MAV_CMD_REQUEST_MESSAGE, ME, req(13.0)));
+    assert_eq!(ack(&out), Some(MavResult::MAV_RESULT_DENIED));
+    let current = run(&mut w, 3.0).into_iter().find_map(|m| match m {
+        MavMessage::CURRENT_MODE(c) => Some(c),
+        _ => None,
+    });
+    let current = current.expect("CURRENT_MODE streamed");
+    assert_eq!(current.custom_mode, FlightMode::Hold.px4_custom_mode());
+    assert_eq!(current.intended_custom_mode, current.custom_mode);
+}

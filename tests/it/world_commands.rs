@@ -87,7 +87,7 @@ fn other_components_are_ignored_and_unknown_requests_unsupported() {
     assert!(
         send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 50, with(148.0, [0.0; 6]))).is_empty()
     );
-    let out = send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 1, with(435.0, [0.0; 6])));
+    let out = send(&mut w, long(MavCmd::MAV_CMD_REQUEST_MESSAGE, 1, with(397.0, [0.0; 6])));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
     let out = send(&mut w, long(MavCmd::MAV_CMD_DO_SET_ROI_LOCATION, 1, NAN7));
     assert_eq!(the_ack(&out).result, MavResult::MAV_RESULT_UNSUPPORTED);
