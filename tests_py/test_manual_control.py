@@ -10,7 +10,15 @@ loaded machine's scheduling gaps are not a manual control loss."""
 import threading
 import time
 
-from hexpilot_test import mavsdk_udpin_url, wait_landed_disarmed, wait_until
+from hexpilot_test import (
+    BackgroundRecorder,
+    distance_m,
+    mavlink,
+    mavsdk_udpin_url,
+    statustexts,
+    wait_landed_disarmed,
+    wait_until,
+)
 
 SPEEDUP = 4.0
 STICK_PERIOD_S = 0.05  # wall
@@ -63,11 +71,17 @@ def test_mavsdk_manual_control_position_mode_takeoff_sticks_land(vehicle_factory
 
     manual = ManualControl(system)
     sticks = StickSender(manual)
+    rec = BackgroundRecorder(vehicle.gcs, vehicle.sysid)
     try:
         time.sleep(0.5)  # MAVSDK's example: inputs first, then the mode
         manual.start_position_control()
         wait_until(lambda: telemetry.flight_mode() == FlightMode.POSCTL, 5.0, "Position mode")
         action.arm()
+        manual_flag = mavlink.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        rec.wait_until(lambda r: r.last("HEARTBEAT") is not None
+                       and r.last("HEARTBEAT").custom_mode == 3 << 16
+                       and r.last("HEARTBEAT").base_mode & manual_flag,
+                       3.0, "HEARTBEAT POSCTL with MANUAL_INPUT_ENABLED")
 
         # Throttle up: takes off and climbs.
         sticks.set(z=1.0)
@@ -95,7 +109,6 @@ def test_mavsdk_manual_control_position_mode_takeoff_sticks_land(vehicle_factory
         p0 = telemetry.position()
         time.sleep(vehicle.wall_s(10.0, slack_s=0.0))
         p1 = telemetry.position()
-        from hexpilot_test import distance_m
         drift = distance_m(p0.latitude_deg, p0.longitude_deg, p1.latitude_deg, p1.longitude_deg)
         assert drift < 2.0, f"drifted {drift:.2f} m in 10 s with sticks centred"
         assert telemetry.flight_mode() == FlightMode.POSCTL
@@ -105,7 +118,10 @@ def test_mavsdk_manual_control_position_mode_takeoff_sticks_land(vehicle_factory
         wait_landed_disarmed(telemetry, vehicle.wall_s(60.0), "landed and disarmed from Position")
         assert telemetry.flight_mode() == FlightMode.POSCTL, telemetry.flight_mode()
         assert not sticks.errors, sticks.errors[:3]
+        lost = [t for t in statustexts(rec) if "Manual control lost" in t]
+        assert not lost, f"sticks at 20 Hz counted as lost: {lost}"
     finally:
+        rec.stop()
         sticks.stop()
 
 
@@ -130,3 +146,42 @@ def test_position_mode_and_arming_without_sticks_are_refused(vehicle):
     pump(2.0)
     assert (mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_RESULT_DENIED) in seen["ack"], seen
     assert any("no manual control input" in t for t in seen["text"]), seen["text"]
+
+
+def test_manual_control_loss_over_pymavlink_takes_nav_rcl_act(vehicle):
+    """pymavlink as the joystick: MANUAL_CONTROL at 20 Hz, Position, arm; then silence. After
+    COM_RC_LOSS_T the failsafe speaks and acts (NAV_RCL_ACT Return; on the ground: disarm)."""
+    from hexpilot_test import command_long
+
+    gcs = vehicle.gcs
+    rec = BackgroundRecorder(gcs, vehicle.sysid)
+    stop = threading.Event()
+
+    def joystick():
+        while not stop.is_set():
+            gcs.mav.manual_control_send(vehicle.sysid, 0, 0, 500, 0, 0)
+            stop.wait(STICK_PERIOD_S)
+
+    t = threading.Thread(target=joystick, daemon=True)
+    t.start()
+    try:
+        time.sleep(0.5)
+        command_long(gcs, vehicle.sysid, mavlink.MAV_CMD_DO_SET_MODE, [1, 3, 0, 0, 0, 0, 0])
+        rec.wait_until(lambda r: r.last("HEARTBEAT") is not None
+                       and r.last("HEARTBEAT").custom_mode == 3 << 16, 3.0, "Position mode")
+        command_long(gcs, vehicle.sysid, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1, 0, 0, 0, 0, 0, 0])
+        armed = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+        rec.wait_until(lambda r: r.last("HEARTBEAT").base_mode & armed, 3.0, "armed in Position")
+        time.sleep(1.0)
+        assert rec.last("HEARTBEAT").base_mode & armed, "still armed while the sticks come"
+        stop.set()
+        t.join(timeout=2.0)
+        rec.wait_until(lambda r: any("Manual control lost" in x for x in statustexts(r)), 5.0,
+                       "STATUSTEXT Manual control lost")
+        rec.wait_until(lambda r: not r.last("HEARTBEAT").base_mode & armed, 3.0,
+                       "disarmed by the failsafe on the ground")
+        lost = [x for x in statustexts(rec) if "Manual control lost" in x]
+        assert lost == ["Manual control lost; failsafe: Return"], lost
+    finally:
+        stop.set()
+        rec.stop()
