@@ -17,6 +17,8 @@ pub const RADIUS_MIN_M: f64 = 1.0;
 pub const SPEED_MAX_MPS: f64 = 10.0;
 /// The speed of a first orbit that gives none, m/s (PX4).
 pub const SPEED_DEFAULT_MPS: f64 = 1.0;
+/// ORBIT_YAW_BEHAVIOUR_UNCHANGED: keep the heading behaviour in force.
+pub const YAW_UNCHANGED: i32 = 5;
 /// Radial distance from the circle beyond which the vehicle approaches it first, m.
 pub const APPROACH_M: f64 = 5.0;
 
@@ -162,8 +164,10 @@ impl Vehicle {
                 "speed {speed} m/s too fast for radius {radius_m} m; below {limit:.1} m/s (HCTL_CORNER_A {a_max} m/s^2, at most {SPEED_MAX_MPS} m/s)"
             ));
         }
-        let yaw_n = req.yaw.unwrap_or(self.cfg.manual.orbit_yaw_mode);
-        let yaw = match (req.yaw, current) {
+        // ORBIT_YAW_BEHAVIOUR_UNCHANGED (5, newer PX4) keeps it as NaN does.
+        let asked = req.yaw.filter(|n| *n != YAW_UNCHANGED);
+        let yaw_n = asked.unwrap_or(self.cfg.manual.orbit_yaw_mode);
+        let yaw = match (asked, current) {
             (None, Some(o)) => o.yaw,
             _ => OrbitYaw::from_number(yaw_n)
                 .ok_or_else(|| format!("yaw behaviour {yaw_n} unknown; use 0..4"))?,

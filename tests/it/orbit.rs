@@ -92,6 +92,12 @@ fn orbit_refuses_bad_radius_and_speed_and_on_the_ground() {
         assert!(err.0.starts_with("Orbit refused"), "{err}");
         assert_eq!(sim.v.mode(), FlightMode::Hold, "a refusal changes nothing");
     }
+    let bad_yaw = OrbitRequest { radius_m: Some(10.0), yaw: Some(7), ..Default::default() };
+    assert!(sim.v.orbit(&bad_yaw).expect_err("yaw 7").0.contains("yaw behaviour 7"));
+    let unchanged = OrbitRequest { radius_m: Some(10.0), yaw: Some(5), ..Default::default() };
+    sim.v.orbit(&unchanged).expect("UNCHANGED is as NaN");
+    assert_eq!(sim.v.mode(), FlightMode::Orbit);
+    sim.v.set_mode(FlightMode::Hold, &sim.missions, sim.t).expect("Hold");
     let err = sim.v.set_mode(FlightMode::Orbit, &sim.missions, sim.t).expect_err("DO_ORBIT");
     assert!(err.0.contains("DO_ORBIT"), "{err}");
 }
