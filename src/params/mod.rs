@@ -33,6 +33,7 @@ pub const GROUPS: &[(&str, &str)] = &[
     ("failsafe", include_str!("../../params/failsafe.toml")),
     ("failure", include_str!("../../params/failure.toml")),
     ("traffic", include_str!("../../params/traffic.toml")),
+    ("manual", include_str!("../../params/manual.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).

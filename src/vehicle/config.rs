@@ -4,6 +4,7 @@
 //! vehicle is disarmed on the ground.
 
 use super::failsafe::FailsafeConfig;
+use super::manual::ManualConfig;
 use super::traffic::TrafficConfig;
 use crate::control::Gains;
 use crate::dynamics::{Airframe, PhysicsConfig};
@@ -49,6 +50,8 @@ pub struct VehicleConfig {
     pub failsafe: FailsafeConfig,
     /// ADS-B traffic avoidance (NAV_TRAFF_*).
     pub traffic: TrafficConfig,
+    /// Stick input, stick scaling and orbit limits.
+    pub manual: ManualConfig,
 }
 
 impl VehicleConfig {
@@ -74,6 +77,7 @@ impl VehicleConfig {
             prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
             failsafe: FailsafeConfig::from_lookup(&get),
             traffic: TrafficConfig::from_lookup(&get),
+            manual: ManualConfig::from_lookup(&get),
         }
     }
 

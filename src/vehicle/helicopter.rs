@@ -7,13 +7,15 @@
 //! zero); [`Helicopter::advance`] runs every step that ends inside the interval it is given, so
 //! consecutive calls never drift and never split a step.
 
-use crate::control::{CascadeController, ControlError, Gains, Setpoint};
+use crate::control::{
+    AttitudeSetpoint, CascadeController, ControlError, Gains, Setpoint, wrap_angle_rad,
+};
 use crate::dynamics::{
     Actuators, Airframe, Disturbances, GpsFault, GpsReading, HeliModel, PhysicsConfig,
     RigidBodyState,
 };
 use crate::guidance::follower::{PathFollower, PathStatus, hold_setpoint};
-use crate::guidance::{Directive, TrackTarget};
+use crate::guidance::{AttitudeTarget, Directive, TrackTarget};
 use crate::time::{SimDuration, SimTime};
 use nalgebra::Vector3;
 
@@ -58,9 +60,17 @@ pub struct Helicopter {
     follower: PathFollower,
     mode_key: (u8, u64, usize),
     yaw_hold_rad: f64,
+    /// The attitude path's reference (roll, pitch, heading), rad: where body rates turn it.
+    att_ref_rad: Vector3<f64>,
+    /// A velocity target's virtual altitude reference, m above home (None: not flying one).
+    track_alt_ref_m: Option<f64>,
     touched_down: bool,
     rotor_faults: RotorFaults,
 }
+
+/// Largest distance between a velocity target's virtual altitude reference and the altitude
+/// the vehicle is at, m.
+const VIRTUAL_ALT_LEAD_M: f64 = 3.0;
 
 impl Helicopter {
     /// A helicopter at `start_pos_ned_m` over ground at NED down 0 (home level), heading north.
@@ -92,6 +102,8 @@ impl Helicopter {
             follower: PathFollower::new(),
             mode_key: (u8::MAX, 0, 0),
             yaw_hold_rad: 0.0,
+            att_ref_rad: Vector3::zeros(),
+            track_alt_ref_m: None,
             touched_down: false,
             rotor_faults: RotorFaults::default(),
         }
@@ -153,18 +165,18 @@ impl Helicopter {
             self.mode_key = key;
             self.follower = PathFollower::new();
             self.yaw_hold_rad = self.sensed.yaw_rad();
+            let (roll, pitch, yaw) = self.sensed.euler_rad();
+            self.att_ref_rad = Vector3::new(roll, pitch, yaw);
+            self.track_alt_ref_m = None;
             self.touched_down = false;
         }
         self.sensed = self.dist.sense(self.model.state());
-        let act = match self.setpoint(cmd, t) {
-            Some(sp) => self.ctrl.update(
-                &sp,
-                &self.sensed,
-                self.model.rotor_speed_frac(),
-                self.model.on_ground(),
-                self.dt_s,
-            )?,
-            None => self.fixed_actuators(cmd),
+        let act = if let Directive::Attitude(target) = cmd {
+            let sp = self.attitude_setpoint(target);
+            let (speed, ground) = (self.model.rotor_speed_frac(), self.model.on_ground());
+            self.ctrl.update_attitude(&sp, &self.sensed, speed, ground, self.dt_s)?
+        } else {
+            self.flying_actuators(cmd, t)?
         };
         self.applied = self.dist.actuate(&act);
         if self.rotor_faults.main_off {
@@ -181,12 +193,62 @@ impl Helicopter {
         Ok(())
     }
 
+    /// The actuators for every directive but the attitude path.
+    fn flying_actuators(&mut self, cmd: &Directive, t: SimTime) -> Result<Actuators, StepError> {
+        Ok(match self.setpoint(cmd, t) {
+            Some(sp) => self.ctrl.update(
+                &sp,
+                &self.sensed,
+                self.model.rotor_speed_frac(),
+                self.model.on_ground(),
+                self.dt_s,
+            )?,
+            None => self.fixed_actuators(cmd),
+        })
+    }
+
+    /// The attitude path's setpoint for `target`: the quaternion's angles (its rates as
+    /// feed-forward), or the reference turned by the body rates for one step (roll and pitch
+    /// within ±tilt_max, the yaw rate within ±yaw_rate_max).
+    fn attitude_setpoint(&mut self, target: &AttitudeTarget) -> AttitudeSetpoint {
+        let g = &self.gains;
+        let [p, q, r] = target.rate_frd_radps;
+        let yaw_rate = r.map(|r| r.clamp(-g.yaw_rate_max_radps, g.yaw_rate_max_radps));
+        let rate = Vector3::new(p.unwrap_or(0.0), q.unwrap_or(0.0), yaw_rate.unwrap_or(0.0));
+        let lim = g.tilt_max_rad;
+        match target.att_frd_to_ned {
+            Some(att) => {
+                let (roll, pitch, yaw) = att.euler_angles();
+                self.att_ref_rad = Vector3::new(roll.clamp(-lim, lim), pitch.clamp(-lim, lim), yaw);
+            }
+            None => {
+                let a = &mut self.att_ref_rad;
+                a.x = (a.x + rate.x * self.dt_s).clamp(-lim, lim);
+                a.y = (a.y + rate.y * self.dt_s).clamp(-lim, lim);
+                a.z = wrap_angle_rad(a.z + rate.z * self.dt_s);
+            }
+        }
+        let a = self.att_ref_rad;
+        // A reference held at the tilt limit no longer turns: no rate feed-forward there.
+        let stop = |angle: f64, rate: f64| {
+            if angle.abs() >= lim && angle * rate > 0.0 { 0.0 } else { rate }
+        };
+        let rate = Vector3::new(stop(a.x, rate.x), stop(a.y, rate.y), rate.z);
+        AttitudeSetpoint {
+            roll_rad: a.x,
+            pitch_rad: a.y,
+            yaw_rad: a.z,
+            rate_ref_radps: rate,
+            thrust_frac: target.thrust(),
+        }
+    }
+
     /// The setpoint for a flying command, or None for fixed actuators.
     fn setpoint(&mut self, cmd: &Directive, now: SimTime) -> Option<Setpoint> {
         let pos = self.sensed.pos_ned_m;
         let g = &self.gains.guidance;
         match *cmd {
-            Directive::MotorsOff | Directive::Idle => None,
+            Directive::MotorsOff | Directive::Idle | Directive::Attitude(_) => None,
             Directive::HoldPosition { pos_ned_m, yaw_rad } => {
                 Some(self.hold(&pos_ned_m, &pos, yaw_rad))
             }
@@ -214,26 +276,74 @@ impl Helicopter {
         }
     }
 
-    /// The setpoint for an outside target: a position is held (its velocity, if any, added as
-    /// feed-forward); a velocity alone is flown at the altitude the vehicle is at, with the
-    /// vertical part as climb rate. The heading is the target's, else kept.
-    fn track(&self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
-        let yaw = target.yaw_rad.unwrap_or(self.yaw_hold_rad);
-        let vel = target.vel_ned_mps.unwrap_or_else(Vector3::zeros);
-        match target.pos_ned_m {
-            Some(p) => {
+    /// The setpoint for an outside target, as `crate::guidance::target` documents: a position
+    /// is held (a velocity with it is feed-forward); a velocity alone is flown with a virtual
+    /// altitude reference moving at its climb rate; an acceleration is feed-forward (alone: from
+    /// the velocity the vehicle has); the heading is the target's, turned by its yaw rate, or
+    /// kept. Feed-forwards enter as leads on the loops' references: an acceleration `a` adds
+    /// `a/K_v` to the velocity reference (the velocity loop's P gain) and `a_up/K_d` to the
+    /// climb-rate reference (the height loop's D gain); a yaw rate `r` leads the heading by
+    /// `r·K_d/K_p` of the yaw loop, so the loops give `a` and `r` in steady state.
+    fn track(&mut self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
+        let g = self.gains;
+        let yaw = self.track_yaw(target);
+        let acc = target.acc_ned_mps2.unwrap_or_else(Vector3::zeros);
+        let climb_lim = |c: f64| c.clamp(-g.descent_max_mps, g.climb_max_mps);
+        let mut sp = match (target.pos_ned_m, target.vel_ned_mps) {
+            (Some(p), vel) => {
+                self.track_alt_ref_m = None;
                 let mut sp = self.hold(&p, pos, yaw);
-                sp.vel_ref_ne_mps += vel.xy();
-                sp.climb_ref_mps = -vel.z;
+                if let Some(v) = vel {
+                    sp.vel_ref_ne_mps += v.xy();
+                    sp.climb_ref_mps = climb_lim(-v.z);
+                }
                 sp
             }
-            None => Setpoint {
-                alt_ref_m: -pos.z,
-                climb_ref_mps: -vel.z,
-                vel_ref_ne_mps: vel.xy(),
-                yaw_ref_rad: yaw,
-            },
+            (None, vel) => {
+                // A velocity as asked; an acceleration alone from the velocity the vehicle has.
+                let v = vel.unwrap_or(self.sensed.vel_ned_mps);
+                let climb = climb_lim(-v.z);
+                let alt_ref_m = self.virtual_alt_m(-pos.z, climb);
+                Setpoint {
+                    alt_ref_m,
+                    climb_ref_mps: climb,
+                    vel_ref_ne_mps: v.xy(),
+                    yaw_ref_rad: yaw,
+                }
+            }
+        };
+        if g.velocity.kp > 0.0 {
+            sp.vel_ref_ne_mps += acc.xy() / g.velocity.kp;
         }
+        if g.height.kd > 0.0 {
+            sp.climb_ref_mps += -acc.z / g.height.kd;
+        }
+        sp
+    }
+
+    /// The virtual altitude reference of a velocity target: moves at `climb_mps` from the
+    /// altitude the vehicle had when the velocity target began, never more than
+    /// [`VIRTUAL_ALT_LEAD_M`] from the altitude it is at (no wind-up when it cannot follow), m.
+    fn virtual_alt_m(&mut self, alt_m: f64, climb_mps: f64) -> f64 {
+        let r = self.track_alt_ref_m.unwrap_or(alt_m) + climb_mps * self.dt_s;
+        let r = r.clamp(alt_m - VIRTUAL_ALT_LEAD_M, alt_m + VIRTUAL_ALT_LEAD_M);
+        self.track_alt_ref_m = Some(r);
+        r
+    }
+
+    /// The heading reference of a target: its yaw; else a virtual heading turned by its yaw
+    /// rate (within ±`HCTL_YAW_RMAX`), led by the yaw loop's steady lag; else the kept heading.
+    fn track_yaw(&mut self, target: &TrackTarget) -> f64 {
+        let g = &self.gains;
+        if let Some(yaw) = target.yaw_rad {
+            self.yaw_hold_rad = yaw;
+            return yaw;
+        }
+        let Some(rate) = target.yaw_rate_radps else { return self.yaw_hold_rad };
+        let rate = rate.clamp(-g.yaw_rate_max_radps, g.yaw_rate_max_radps);
+        self.yaw_hold_rad = wrap_angle_rad(self.yaw_hold_rad + rate * self.dt_s);
+        let lead = if g.yaw.kp > 0.0 { rate * g.yaw.kd / g.yaw.kp } else { 0.0 };
+        wrap_angle_rad(self.yaw_hold_rad + lead)
     }
 
     fn hold(&self, target: &Vector3<f64>, pos: &Vector3<f64>, yaw_rad: f64) -> Setpoint {

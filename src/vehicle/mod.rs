@@ -15,7 +15,10 @@ pub mod external;
 pub mod failsafe;
 pub mod failures;
 pub mod helicopter;
+pub mod manual;
+pub mod manual_attitude;
 pub mod modes;
+pub mod orbit;
 pub mod planning;
 pub mod script;
 pub mod snapshot;
@@ -118,6 +121,12 @@ pub struct Vehicle {
     failures: failures::Failures,
     /// ADS-B targets tracked and what the current plan avoided.
     traffic: traffic::Traffic,
+    /// The stick input and the Position mode target.
+    manual: manual::ManualState,
+    /// The orbit of Orbit mode (DO_ORBIT).
+    orbit: Option<orbit::Orbit>,
+    /// Altitude, Stabilized and Manual: the heading and altitude references.
+    attitude_modes: manual_attitude::AttitudeModeState,
 }
 
 impl Vehicle {
@@ -150,6 +159,9 @@ impl Vehicle {
             ground: commander::GroundWatch::default(),
             failures: failures::Failures::default(),
             traffic: traffic::Traffic::default(),
+            manual: manual::ManualState::default(),
+            orbit: None,
+            attitude_modes: manual_attitude::AttitudeModeState::default(),
         }
     }
 
@@ -208,6 +220,9 @@ impl Vehicle {
         let from = self.now;
         let now = now.max(from);
         self.now = now;
+        // 0. the modes flown from outside: stick loss, the stick target.
+        let dt_s = now.saturating_since(from).as_secs_f64();
+        self.external_step(now, dt_s, missions, &mut events);
         // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
         self.fly_physics(from, now, &mut events);
         // 1b. reactions to injected failures (position estimate lost: land).

@@ -14,12 +14,26 @@ use crate::telemetry::encode;
 use crate::telemetry::rates::IntervalError;
 use crate::telemetry::scheduler::Stream;
 use crate::time::SimTime;
+use crate::vehicle::orbit::OrbitRequest;
 use crate::vehicle::{FlightMode, Outcome, Severity};
 use mavlink::dialects::common::{MESSAGE_INTERVAL_DATA, MavMessage, MavResult};
+
+/// REQUEST_MESSAGE for AVAILABLE_MODES: every mode (index 0 or unset) or the one asked for.
+fn available_modes(index: Option<f32>) -> Verdict {
+    let index = index.unwrap_or(0.0);
+    let modes = (index >= 0.0 && index.fract() == 0.0)
+        .then(|| crate::telemetry::modes::available_modes(index as u32))
+        .flatten();
+    match modes {
+        Some(ms) => ms.into_iter().fold(Verdict::accepted(), Verdict::then),
+        None => Verdict::with(MavResult::MAV_RESULT_DENIED),
+    }
+}
 
 /// MAV_CMD numbers handled here.
 mod id {
     pub const NAV_RETURN_TO_LAUNCH: u16 = 20;
+    pub const DO_ORBIT: u16 = 34;
     pub const NAV_LAND: u16 = 21;
     pub const NAV_TAKEOFF: u16 = 22;
     pub const DO_SET_MODE: u16 = 176;
@@ -42,6 +56,8 @@ mod id {
 const MSG_AUTOPILOT_VERSION: u32 = 148;
 /// MAVLink id of PROTOCOL_VERSION.
 const MSG_PROTOCOL_VERSION: u32 = 300;
+/// MAVLink id of AVAILABLE_MODES (REQUEST_MESSAGE param2: the mode index, 0 = all).
+const MSG_AVAILABLE_MODES: u32 = 435;
 
 /// "Force" magic number in COMPONENT_ARM_DISARM param2.
 const ARM_FORCE_MAGIC: f32 = 21196.0;
@@ -105,6 +121,9 @@ impl World {
         out: &mut Vec<Outbound>,
     ) -> Verdict {
         match req.command {
+            id::REQUEST_MESSAGE if req.param(1) == Some(MSG_AVAILABLE_MODES as f32) => {
+                available_modes(req.param(2))
+            }
             id::REQUEST_MESSAGE => self.request_message(req.param(1), now),
             id::REQUEST_AUTOPILOT_CAPABILITIES => self.request_message(Some(148.0), now),
             id::REQUEST_PROTOCOL_VERSION => self.request_message(Some(300.0), now),
@@ -130,6 +149,7 @@ impl World {
             },
             id::DO_SET_MISSION_CURRENT => self.set_mission_current(req, now, out),
             id::DO_REPOSITION => self.reposition(req, now, out),
+            id::DO_ORBIT => self.orbit(req, out),
             id::DO_CHANGE_SPEED => self.change_speed(req, now, out),
             id::INJECT_FAILURE => self.inject_failure(req, now, out),
             id::PREFLIGHT_REBOOT_SHUTDOWN => {
@@ -299,6 +319,32 @@ impl World {
             Err(v) => return v,
         };
         let r = self.vehicle.reposition(t.lat_lon_deg, t.alt_amsl_m, &self.missions, now);
+        self.verdict(r, out)
+    }
+
+    /// DO_ORBIT: param1 radius (sign = direction), param2 speed, param3 yaw behaviour, centre
+    /// (NaN, 0/0 or INT32_MAX: here), param7 altitude AMSL whatever the frame (QGroundControl
+    /// sends MAV_FRAME_GLOBAL, MAVSDK an AMSL altitude in a relative frame; PX4 reads AMSL).
+    fn orbit(&mut self, req: &CommandRequest, out: &mut Vec<Outbound>) -> Verdict {
+        let mut r = *req;
+        if r.int_frame.is_some() {
+            r.int_frame = Some(0);
+            if [r.x, r.y].iter().any(|v| *v == i32::MAX || *v == i32::MIN) {
+                (r.x, r.y) = (0, 0);
+            }
+        }
+        let t = match self.checked_target(&r, "Orbit", out) {
+            Ok(t) => t,
+            Err(v) => return v,
+        };
+        let orbit = OrbitRequest {
+            radius_m: req.param(1).map(f64::from),
+            speed_mps: req.param(2).map(f64::from),
+            yaw: req.param(3).map(|v| v as i32),
+            centre_lat_lon_deg: t.lat_lon_deg,
+            alt_amsl_m: t.alt_amsl_m,
+        };
+        let r = self.vehicle.orbit(&orbit);
         self.verdict(r, out)
     }
 
