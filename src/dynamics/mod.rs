@@ -22,6 +22,7 @@ pub mod integrator;
 pub mod model;
 pub(crate) mod param_lookup;
 pub mod physics_config;
+pub mod power;
 pub mod rng;
 pub mod state;
 

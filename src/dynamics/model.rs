@@ -4,6 +4,7 @@ use super::airframe::{Airframe, RotorCoefficients};
 use super::forces::{self, Wrench};
 use super::ground;
 use super::integrator;
+use super::power;
 use super::state::{Actuators, RigidBodyState};
 use nalgebra::Vector3;
 
@@ -17,6 +18,7 @@ pub struct HeliModel {
     on_ground: bool,
     ground_down_m: f64,
     last_thrust_n: f64,
+    last_power_w: f64,
 }
 
 impl HeliModel {
@@ -31,6 +33,7 @@ impl HeliModel {
             on_ground: false,
             ground_down_m,
             last_thrust_n: 0.0,
+            last_power_w: 0.0,
         };
         if m.state.pos_ned_m.z >= ground_down_m {
             ground::rest_on_ground(&mut m.state, ground_down_m);
@@ -62,6 +65,13 @@ impl HeliModel {
             wind_ned_mps,
         );
         self.last_thrust_n = w.thrust_n;
+        self.last_power_w = power::main_rotor_power_w(
+            af,
+            &self.state,
+            w.thrust_n,
+            self.rotor_speed_frac,
+            wind_ned_mps,
+        );
         if self.on_ground && ground::stays_down(&w.force_ned_n) {
             ground::rest_on_ground(&mut self.state, self.ground_down_m);
             return w;
@@ -113,5 +123,10 @@ impl HeliModel {
     /// Main-rotor thrust during the last step, N.
     pub fn last_thrust_n(&self) -> f64 {
         self.last_thrust_n
+    }
+
+    /// Main-rotor shaft power during the last step, W ([`power::main_rotor_power_w`]).
+    pub fn last_power_w(&self) -> f64 {
+        self.last_power_w
     }
 }

@@ -31,6 +31,7 @@ pub const GROUPS: &[(&str, &str)] = &[
     ("control", include_str!("../../params/control.toml")),
     ("sim", include_str!("../../params/sim.toml")),
     ("failsafe", include_str!("../../params/failsafe.toml")),
+    ("battery", include_str!("../../params/battery.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).

@@ -8,6 +8,7 @@ use crate::mav::units::{
     rad_to_deg_heading_i16, v_to_mv,
 };
 use crate::time::SimTime;
+use crate::vehicle::battery::BatteryLevel;
 use crate::vehicle::{FlightMode, LandedState, MissionState as VehMissionState, Snapshot};
 use mavlink::dialects::common::*;
 
@@ -62,8 +63,8 @@ pub fn heartbeat(v: &Snapshot<'_>) -> MavMessage {
 }
 
 /// SYS_STATUS geofence bit (MAV_SYS_STATUS_GEOFENCE in common.xml): present and enabled while
-/// a fence is stored; healthy always (the vehicle plans around its zones, nothing is breached),
-/// so MAVProxy's fence module does not report a breach at connect.
+/// a fence is stored; healthy unless a geofence breach is active (a zone or GF_MAX_* limit
+/// passed), so MAVProxy's fence module reports a breach only when there is one.
 pub const SENSOR_GEOFENCE: u32 = 0x0010_0000;
 
 fn sys_status(v: &Snapshot<'_>) -> MavMessage {
@@ -73,7 +74,11 @@ fn sys_status(v: &Snapshot<'_>) -> MavMessage {
     MavMessage::SYS_STATUS(SYS_STATUS_DATA {
         onboard_control_sensors_present: used,
         onboard_control_sensors_enabled: used,
-        onboard_control_sensors_health: sensors | fence,
+        onboard_control_sensors_health: if v.geofence_breached() {
+            sensors
+        } else {
+            sensors | fence
+        },
         load: 0,
         voltage_battery: v_to_mv(v.battery_voltage_v()),
         current_battery: a_to_ca(v.battery_current_a()),
@@ -234,12 +239,22 @@ fn battery_status(v: &Snapshot<'_>) -> MavMessage {
         battery_function: MavBatteryFunction::MAV_BATTERY_FUNCTION_ALL,
         mavtype: MavBatteryType::MAV_BATTERY_TYPE_LIPO,
         battery_remaining: battery_pct(v),
-        time_remaining: 0,
-        charge_state: MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        time_remaining: v.battery_time_remaining_s().map_or(0, |s| s.round().min(1e9) as i32),
+        charge_state: charge_state(v.battery_level()),
         voltages_ext: [0; 4],
         mode: MavBatteryMode::MAV_BATTERY_MODE_UNKNOWN,
         fault_bitmask: MavBatteryFault::empty(),
     })
+}
+
+/// MAV_BATTERY_CHARGE_STATE of a battery warning level (as PX4 reports it).
+fn charge_state(level: BatteryLevel) -> MavBatteryChargeState {
+    match level {
+        BatteryLevel::Ok => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_OK,
+        BatteryLevel::Low => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_LOW,
+        BatteryLevel::Critical => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_CRITICAL,
+        BatteryLevel::Emergency => MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_EMERGENCY,
+    }
 }
 
 /// MISSION_CURRENT with `mission_state` (MAVSDK's `is_mission_finished` reads it).

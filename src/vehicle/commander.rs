@@ -73,9 +73,13 @@ impl Vehicle {
         if !self.home().is_valid() {
             return Some("no valid home position; pass --home LAT,LON,ALT".into());
         }
-        let charge = self.battery.remaining_frac();
-        if charge < self.cfg.battery_min_frac {
-            return Some(format!("battery {:.0}% below SIM_BAT_MIN_PCT", charge * 100.0));
+        let bat = &self.cfg.battery;
+        if self.battery.level(bat) != super::battery::BatteryLevel::Ok {
+            let charge = self.battery.remaining_frac(bat) * 100.0;
+            let low = bat.low_frac * 100.0;
+            return Some(format!(
+                "Low battery level: {charge:.0}% at or under BAT_LOW_THR {low:.0}%; charge it"
+            ));
         }
         if let Some(zone) = zone_containing(&self.frame, missions.fence(), self.pos_ned_m()) {
             return Some(format!("vehicle inside {zone}"));
@@ -108,6 +112,7 @@ impl Vehicle {
             self.pause_mission();
         }
         self.mode = mode;
+        self.release_failsafe_mode();
         Ok(events)
     }
 

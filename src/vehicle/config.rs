@@ -3,6 +3,7 @@
 //! once, the airframe, physics and gains (`apply = "disarmed"` in `params/*.toml`) when the
 //! vehicle is disarmed on the ground.
 
+use super::battery::BatteryConfig;
 use super::failsafe::FailsafeConfig;
 use crate::control::Gains;
 use crate::dynamics::{Airframe, PhysicsConfig};
@@ -36,12 +37,8 @@ pub struct VehicleConfig {
     /// Time armed on the ground without taking off before disarming (COM_DISARM_PRFLT), s;
     /// <= 0 never.
     pub disarm_preflight_s: f64,
-    /// Battery: seconds of flight from full to empty (SIM_BAT_DRAIN).
-    pub battery_drain_s: f64,
-    /// Battery capacity (SIM_BAT_CAP_MAH), mAh.
-    pub battery_capacity_mah: f64,
-    /// Minimum charge to arm (SIM_BAT_MIN_PCT), fraction.
-    pub battery_min_frac: f64,
+    /// The battery pack and its warning levels.
+    pub battery: BatteryConfig,
     /// Whether pre-arm checks run (COM_ARM_CHK).
     pub prearm_checks: bool,
     /// Failsafe actions and timeouts.
@@ -65,9 +62,7 @@ impl VehicleConfig {
             acceptance_m: or("NAV_ACC_RAD", 5.0),
             disarm_after_land_s: or("COM_DISARM_LAND", 2.0),
             disarm_preflight_s: or("COM_DISARM_PRFLT", 10.0),
-            battery_drain_s: or("SIM_BAT_DRAIN", 1200.0),
-            battery_capacity_mah: or("SIM_BAT_CAP_MAH", 5000.0),
-            battery_min_frac: or("SIM_BAT_MIN_PCT", 20.0) / 100.0,
+            battery: BatteryConfig::from_lookup(&get),
             prearm_checks: or("COM_ARM_CHK", 1.0) != 0.0,
             failsafe: FailsafeConfig::from_lookup(&get),
         }

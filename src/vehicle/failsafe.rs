@@ -7,6 +7,7 @@
 //! Every failsafe and every injected failure is also kept as an [`Incident`] (simulated time,
 //! place, text, action) for `hexpilot fly --report`; the log is bounded.
 
+use super::battery::BatteryLevel;
 use super::{FlightMode, Severity, Vehicle, VehicleEvent};
 use crate::mission::store::MissionStore;
 use crate::time::SimTime;
@@ -35,6 +36,19 @@ pub enum FailsafeAction {
 }
 
 impl FailsafeAction {
+    /// How severe the action is (PX4's failsafe framework order): a failsafe whose action is
+    /// not more severe than the one in force only warns.
+    pub fn severity(self) -> u8 {
+        match self {
+            FailsafeAction::Warn => 0,
+            FailsafeAction::Hold => 1,
+            FailsafeAction::Return => 2,
+            FailsafeAction::Land => 3,
+            FailsafeAction::Disarm => 4,
+            FailsafeAction::Terminate => 5,
+        }
+    }
+
     /// A short readable name.
     pub fn name(self) -> &'static str {
         match self {
@@ -117,6 +131,20 @@ impl FailsafeConfig {
         Self::link_loss_action(self.nav_rcl_act)
     }
 
+    /// COM_LOW_BAT_ACT at a battery level, as PX4's failsafe framework maps it: Low only
+    /// warns; Critical returns for 1 (deprecated Return) and 3, lands for 2; Emergency returns
+    /// for 1, lands for 2 and 3; 0 (and any other number) warns at every level.
+    pub fn battery_action(&self, level: BatteryLevel) -> FailsafeAction {
+        match (level, self.com_low_bat_act) {
+            (BatteryLevel::Critical, 1 | 3) | (BatteryLevel::Emergency, 1) => {
+                FailsafeAction::Return
+            }
+            (BatteryLevel::Critical | BatteryLevel::Emergency, 2)
+            | (BatteryLevel::Emergency, 3) => FailsafeAction::Land,
+            _ => FailsafeAction::Warn,
+        }
+    }
+
     /// GF_ACTION as an action: 1 warning, 2 Hold, 3 Return, 4 Terminate, 5 Land; 0 none.
     pub fn geofence_action(&self) -> Option<FailsafeAction> {
         match self.gf_action {
@@ -185,10 +213,22 @@ pub struct Incident {
     pub action: Option<FailsafeAction>,
 }
 
-/// Which causes are active, and the incident log.
+/// What STATUSTEXT says for a failsafe: `what` happened (PX4's wording, from the detector),
+/// and for an action other than a warning the mode it switches to, as PX4's
+/// "{cause}: switching to {action}".
+pub fn failsafe_text(what: &str, action: FailsafeAction) -> String {
+    match action {
+        FailsafeAction::Warn => what.to_string(),
+        _ => format!("{what}: switching to {}", action.name()),
+    }
+}
+
+/// Which causes are active, the action in force, and the incident log.
 #[derive(Debug, Clone, Default)]
 pub struct Failsafes {
     active: Vec<FailsafeCause>,
+    /// The action a failsafe took, until a client changes mode or the vehicle disarms.
+    in_force: Option<FailsafeAction>,
     log: VecDeque<Incident>,
 }
 
@@ -203,8 +243,11 @@ impl Failsafes {
 
 impl Vehicle {
     /// `cause` is active at `now`. The first time (until [`Vehicle::clear_failsafe`]) it says
-    /// `text` (PX4's wording, chosen by the detector), takes `action` and logs the incident;
-    /// later calls do nothing. Returns whether it acted.
+    /// `text` (PX4's wording, chosen by the detector; see [`failsafe_text`]), takes `action`
+    /// and logs the incident; later calls do nothing. Priorities as PX4's failsafe framework:
+    /// while an action at least as severe is in force (a failsafe chose the mode and no client
+    /// has changed it since), a new cause only warns ("Failsafe warning: ..."). Returns
+    /// whether the cause was new (said and logged).
     pub fn raise_failsafe(
         &mut self,
         cause: FailsafeCause,
@@ -219,23 +262,47 @@ impl Vehicle {
         }
         self.failsafes.active.push(cause);
         self.failsafes.active.sort();
+        let subsumed = self.armed
+            && action != FailsafeAction::Warn
+            && self.failsafes.in_force.is_some_and(|f| f.severity() >= action.severity());
+        let (taken, said) = if subsumed {
+            let kept = self.mode.name();
+            let said = format!("Failsafe warning: {}; staying in {kept} (failsafe)", cause.name());
+            (FailsafeAction::Warn, said)
+        } else {
+            (action, text.to_string())
+        };
         let severity =
-            if action == FailsafeAction::Warn { Severity::Warning } else { Severity::Critical };
-        events.push(VehicleEvent::Said(severity, text.to_string()));
+            if taken == FailsafeAction::Warn { Severity::Warning } else { Severity::Critical };
+        events.push(VehicleEvent::Said(severity, said.clone()));
         self.failsafes.push(Incident {
             at: now,
             pos_ned_m: self.true_pos_ned_m(),
-            text: text.to_string(),
+            text: said,
             cause: Some(cause),
-            action: Some(action),
+            action: Some(taken),
         });
-        self.take_failsafe_action(action, missions, now, events);
+        if taken != FailsafeAction::Warn && self.armed {
+            self.failsafes.in_force = Some(taken);
+            self.take_failsafe_action(taken, missions, now, events);
+        }
         true
     }
 
     /// `cause` is no longer active; the mode it chose stays (a client changes it).
     pub fn clear_failsafe(&mut self, cause: FailsafeCause) {
         self.failsafes.active.retain(|c| *c != cause);
+    }
+
+    /// The action a failsafe took and that still decides the mode, if any.
+    pub fn failsafe_in_force(&self) -> Option<FailsafeAction> {
+        self.failsafes.in_force
+    }
+
+    /// A client changed the mode, or the vehicle disarmed: no failsafe action is in force
+    /// any more (the causes stay active until their detectors clear them).
+    pub(super) fn release_failsafe_mode(&mut self) {
+        self.failsafes.in_force = None;
     }
 
     /// Whether `cause` is active.
@@ -275,6 +342,14 @@ impl Vehicle {
         events: &mut Vec<VehicleEvent>,
     ) {
         if action == FailsafeAction::Warn || !self.armed {
+            return;
+        }
+        let flying_it = !self.script.is_empty() || self.pending_plan().is_some();
+        let same_mode = matches!(
+            (action, self.mode),
+            (FailsafeAction::Return, FlightMode::Return) | (FailsafeAction::Land, FlightMode::Land)
+        );
+        if same_mode && flying_it {
             return;
         }
         if self.mode == FlightMode::Mission {

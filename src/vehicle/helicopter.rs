@@ -48,6 +48,8 @@ pub struct Helicopter {
     mode_key: (u8, u64, usize),
     yaw_hold_rad: f64,
     touched_down: bool,
+    /// Rotor shaft energy drawn since it was last taken, J.
+    energy_j: f64,
 }
 
 impl Helicopter {
@@ -81,6 +83,7 @@ impl Helicopter {
             mode_key: (u8::MAX, 0, 0),
             yaw_hold_rad: 0.0,
             touched_down: false,
+            energy_j: 0.0,
         }
     }
 
@@ -156,6 +159,7 @@ impl Helicopter {
         self.applied = self.dist.actuate(&act);
         let wind = self.dist.wind_ned_mps();
         self.model.step(&self.applied, &wind, self.dt_s);
+        self.energy_j += self.model.last_power_w() * self.dt_s;
         if matches!(cmd, Directive::Land { .. }) && self.model.on_ground() {
             self.touched_down = true;
         }
@@ -231,6 +235,11 @@ impl Helicopter {
                 ..Actuators::default()
             },
         }
+    }
+
+    /// The rotor shaft energy drawn since the last call, J (the battery takes it every tick).
+    pub fn take_energy_j(&mut self) -> f64 {
+        std::mem::take(&mut self.energy_j)
     }
 
     /// The true state.

@@ -19,6 +19,7 @@ pub mod planning;
 pub mod script;
 pub mod snapshot;
 pub mod state;
+pub mod watchdogs;
 pub mod zones;
 
 pub use snapshot::Snapshot;
@@ -111,6 +112,8 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// What the failsafe detectors remember between ticks.
+    watch: watchdogs::Watch,
 }
 
 impl Vehicle {
@@ -141,6 +144,7 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            watch: watchdogs::Watch::default(),
         }
     }
 
@@ -186,7 +190,6 @@ impl Vehicle {
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
     /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
     pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
-        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
@@ -199,10 +202,14 @@ impl Vehicle {
         self.on_script_events(ops, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
-        // 5. bookkeeping: path error, battery.
+        // 5. bookkeeping: path error, battery (the rotor energy of this tick).
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
-        self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
-        // 5. settings that wait for the ground.
+        let energy_j = self.heli.take_energy_j();
+        let dt_s = now.saturating_since(from).as_secs_f64();
+        self.battery.drain(energy_j, dt_s, &self.cfg.battery);
+        // 6. watchdogs: battery levels, data link, geofence → failsafes.
+        self.watchdogs(missions, now, &mut events);
+        // 7. settings that wait for the ground.
         self.apply_pending_cfg();
         events
     }
@@ -250,6 +257,7 @@ impl Vehicle {
 
     fn set_disarmed(&mut self) {
         self.armed = false;
+        self.release_failsafe_mode();
         self.ground = commander::GroundWatch::default();
         self.script = Script::default();
     }

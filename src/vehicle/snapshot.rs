@@ -2,6 +2,8 @@
 //! a borrowed view, nothing copied or kept in step. Frames: NED (north, east, down) relative to
 //! home, body FRD (forward, right, down); SI units.
 
+use super::battery::BatteryLevel;
+use super::failsafe::FailsafeCause;
 use super::{FlightMode, LandedState, MissionState, Vehicle};
 use crate::geo::GeoPoint;
 use crate::mission::item::MissionKind;
@@ -68,22 +70,37 @@ impl<'a> Snapshot<'a> {
 
     /// Battery voltage, V.
     pub fn battery_voltage_v(&self) -> f64 {
-        self.vehicle.battery().voltage_v()
+        self.vehicle.battery().voltage_v(&self.vehicle.config().battery)
     }
 
     /// Battery current, A.
     pub fn battery_current_a(&self) -> f64 {
-        self.vehicle.battery().current_a(self.armed(), self.vehicle.config())
+        self.vehicle.battery().current_a()
     }
 
     /// Battery charge remaining, 0..1.
     pub fn battery_remaining_frac(&self) -> f64 {
-        self.vehicle.battery().remaining_frac()
+        self.vehicle.battery().remaining_frac(&self.vehicle.config().battery)
     }
 
     /// Charge consumed, mAh.
     pub fn battery_consumed_mah(&self) -> f64 {
-        self.vehicle.battery().consumed_mah(self.vehicle.config())
+        self.vehicle.battery().consumed_mah()
+    }
+
+    /// Flight time left at the current draw, s (None when nearly nothing is drawn).
+    pub fn battery_time_remaining_s(&self) -> Option<f64> {
+        self.vehicle.battery().time_remaining_s(&self.vehicle.config().battery)
+    }
+
+    /// The battery warning level (BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR).
+    pub fn battery_level(&self) -> BatteryLevel {
+        self.vehicle.battery().level(&self.vehicle.config().battery)
+    }
+
+    /// Whether a geofence breach is active (a zone or GF_MAX_* limit is passed).
+    pub fn geofence_breached(&self) -> bool {
+        self.vehicle.failsafe_active(FailsafeCause::GeofenceBreach)
     }
 
     /// The current mission item seq.

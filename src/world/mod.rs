@@ -34,7 +34,7 @@ use crate::vehicle::config::VehicleConfig;
 use crate::vehicle::{LOGIC_TICK, Severity, Vehicle, VehicleEvent};
 #[expect(deprecated, reason = "PING is still sent by MAVSDK")]
 use mavlink::dialects::common::PING_DATA;
-use mavlink::dialects::common::{MavMessage, MavSeverity};
+use mavlink::dialects::common::{MavMessage, MavSeverity, MavType};
 use outbound::{Dest, LinkId, Outbound, Payload, PeerRef};
 
 /// How a world is set up.
@@ -210,6 +210,9 @@ impl World {
         out: &mut Vec<Outbound>,
     ) {
         match msg {
+            MavMessage::HEARTBEAT(h) if h.mavtype == MavType::MAV_TYPE_GCS => {
+                self.vehicle.heard_ground_station(now);
+            }
             MavMessage::COMMAND_LONG(d) => {
                 self.handle_command(link, from, &CommandRequest::from_long(d), now, out);
             }
