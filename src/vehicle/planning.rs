@@ -252,6 +252,14 @@ impl Vehicle {
                 Some(Ok(events))
             }
             Err(reason) if p.arming => Some(Err(Refusal(format!("Arming denied: {reason}")))),
+            Err(reason)
+                if p.purpose == PlanPurpose::Return && self.failsafe_in_force().is_some() =>
+            {
+                // A failsafe's Return that cannot be planned lands where it is.
+                self.start_land(now, &mut events);
+                self.mode = FlightMode::Land;
+                Some(Err(Refusal(format!("Return failed: {reason}; landing"))))
+            }
             Err(reason) => {
                 self.hold_here();
                 self.mode = FlightMode::Hold;

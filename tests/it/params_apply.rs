@@ -3,7 +3,7 @@
 //! metadata and the answer's STATUSTEXT says when it applies. The important ones are checked
 //! through behaviour: MIS_ITEMS_MAX → NO_SPACE, MIS_DIST_1WP / MIS_DIST_WPS → refused upload,
 //! MIS_TAKEOFF_ALT → the altitude flown, MPC_XY_VEL_MAX → a clipped speed change,
-//! SIM_BAT_MIN_PCT and COM_ARM_CHK → prearm, HELI_MASS → flagged in flight, applied after
+//! BAT1_CAPACITY, BAT_LOW_THR and COM_ARM_CHK → prearm, HELI_MASS → flagged in flight, applied after
 //! landing.
 
 use hexpilot::geo::GeoPoint;
@@ -202,16 +202,18 @@ fn real(v: f32) -> ParamValue {
 #[test]
 fn battery_minimum_and_arm_check_apply_to_the_next_arm() {
     let mut w = world();
-    param_set(&mut w, "SIM_BAT_DRAIN", real(100.0));
+    param_set(&mut w, "BAT1_CAPACITY", real(600.0));
     assert_eq!(arm(&mut w).0, Some(MavResult::MAV_RESULT_ACCEPTED));
     run_for(&mut w, 10);
     let disarm = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let (ack, _) = command(&mut w, MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, disarm);
     assert_eq!(ack, Some(MavResult::MAV_RESULT_ACCEPTED));
-    param_set(&mut w, "SIM_BAT_MIN_PCT", real(99.0));
+    let left = w.snapshot().battery_remaining_frac();
+    assert!(left > 0.15 && left < 0.5, "10 s idling on the ground leaves {left:.2} of 600 mAh");
+    param_set(&mut w, "BAT_LOW_THR", real(0.5));
     let (ack, said) = arm(&mut w);
     assert_eq!(ack, Some(MavResult::MAV_RESULT_DENIED));
-    assert!(said.iter().any(|t| t.contains("SIM_BAT_MIN_PCT")), "{said:?}");
+    assert!(said.iter().any(|t| t.contains("BAT_LOW_THR")), "{said:?}");
     param_set(&mut w, "COM_ARM_CHK", ParamValue::Int32(0));
     assert_eq!(arm(&mut w).0, Some(MavResult::MAV_RESULT_ACCEPTED), "no prearm checks");
 }

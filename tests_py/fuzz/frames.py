@@ -33,7 +33,7 @@ STATELESS = {410, 510, 511, 512, 519, 520, 246}
 MISSION_CURRENT_CMDS = {224}
 STREAM_IDS = [0, 1, 24, 30, 31, 32, 33, 42, 74, 147, 242, 245, 148, 300, 9999, 65535]
 PARAM_NAMES = [b"MIS_TAKEOFF_ALT", b"MIS_ITEMS_MAX", b"HEX_EXP_MAX", b"COM_ARM_CHK",
-               b"MPC_XY_CRUISE", b"HEX_CELL_M", b"MIS_DIST_1WP", b"SIM_BAT_DRAIN"]
+               b"MPC_XY_CRUISE", b"HEX_CELL_M", b"MIS_DIST_1WP", b"BAT1_CAPACITY"]
 
 
 def absurd_float(rng: random.Random) -> float:
