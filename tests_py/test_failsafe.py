@@ -7,8 +7,9 @@
 - Battery: a small BAT1_CAPACITY at a speedup; COM_LOW_BAT_ACT 3 returns at BAT_CRIT_THR, the
   vehicle ends landed and disarmed at home, and BATTERY_STATUS / SYS_STATUS report the drain.
 
-Every wait is on state (a HEARTBEAT mode, EXTENDED_SYS_STATE), in simulated seconds scaled by
---speedup; the heartbeat period is a small fraction of COM_DL_LOSS_T in wall time.
+Every wait is on state (a HEARTBEAT mode, EXTENDED_SYS_STATE) with budgets in the vehicle's own
+simulated time (GLOBAL_POSITION_INT time_boot_ms), so a loaded machine slows the vehicle, not
+the test's verdict; the heartbeat period (0.1 s wall) is a small fraction of COM_DL_LOSS_T.
 """
 
 from __future__ import annotations
@@ -63,19 +64,31 @@ def mode_of(hb) -> tuple[int, int]:
     return px4_mode(px4_custom_mode_of(hb)) if hb is not None else (0, 0)
 
 
+def sim_now_s(rec) -> float:
+    """The vehicle's simulated time, s (time_boot_ms of its latest GLOBAL_POSITION_INT)."""
+    p = last(rec, "GLOBAL_POSITION_INT")
+    return p.time_boot_ms / 1e3 if p is not None else 0.0
+
+
 def fly_until(t: AutopilotTester, sim_s: float, done, beating: bool, what: str):
     """Pump the recorder until `done(t.rec)` holds, heart-beating every 0.1 s of wall time
-    while `beating`; fails after `sim_s` simulated seconds."""
-    deadline = time.monotonic() + t.vehicle.wall_s(sim_s)
+    while `beating`; fails once the vehicle's own clock has run `sim_s` simulated seconds (a
+    loaded machine slows the vehicle, not the budget), or after a generous wall-clock cap."""
+    start_sim = sim_now_s(t.rec)
+    cap = time.monotonic() + t.vehicle.wall_s(sim_s) * 6 + 60.0
     last_beat = 0.0
-    while time.monotonic() < deadline:
+    while time.monotonic() < cap and sim_now_s(t.rec) - start_sim < sim_s:
         if beating and time.monotonic() - last_beat >= 0.1:
             send_gcs_heartbeat(t.conn)
             last_beat = time.monotonic()
         t.rec.pump(0.05)
         if done(t.rec):
             return
-    raise AssertionError(f"not {what} within {sim_s:.0f} s sim; STATUSTEXT {statustexts(t.rec)}")
+    bat, hb = last(t.rec, "BATTERY_STATUS"), last(t.rec, "HEARTBEAT")
+    raise AssertionError(
+        f"not {what} within {sim_s:.0f} s sim; mode {mode_of(hb)}, battery "
+        f"{bat.battery_remaining if bat else None} % {bat.to_dict() if bat else None}; "
+        f"at {last(t.rec, 'GLOBAL_POSITION_INT')}; STATUSTEXT {statustexts(t.rec)}")
 
 
 def last(rec, msg_type: str):
@@ -89,6 +102,11 @@ def north_of_home_m(rec, home) -> float:
         return 0.0
     sign = 1.0 if p.lat / 1e7 >= home[0] else -1.0
     return sign * distance_m(home[0], home[1], p.lat / 1e7, home[1])
+
+
+def airborne(rec) -> bool:
+    p = last(rec, "GLOBAL_POSITION_INT")
+    return p is not None and p.relative_alt > 30_000
 
 
 def landed_disarmed(rec) -> bool:
@@ -113,15 +131,17 @@ def test_ground_station_silence_returns_home_and_lands(vehicle_factory):
     send_gcs_heartbeat(t.conn)
     t.arm()
     t.start_mission(0, 2)
+    # Planning runs beside the simulation: on a loaded machine it takes longer in sim time.
+    fly_until(t, 600.0, airborne, True, "airborne (planned and taken off)")
     fly_until(t, 120.0, lambda r: north_of_home_m(r, home) > 140.0, True, "150 m north")
     hb = last(t.rec, "HEARTBEAT")
     assert mode_of(hb) == (4, 4), f"flying the mission with the link: {mode_of(hb)}"
 
-    silent_at = time.monotonic()
+    silent_at_s = sim_now_s(t.rec)
     fly_until(t, 90.0, lambda r: mode_of(last(r, "HEARTBEAT")) == RETURN_MODE, False,
               "in Return after COM_DL_LOSS_T of silence")
-    silent_sim_s = (time.monotonic() - silent_at) * SPEEDUP
-    assert silent_sim_s > 25.0, f"Return after {silent_sim_s:.0f} s sim, COM_DL_LOSS_T is 30 s"
+    silent_s = sim_now_s(t.rec) - silent_at_s
+    assert silent_s > 27.0, f"Return after {silent_s:.0f} s sim of silence, COM_DL_LOSS_T is 30 s"
     texts = statustexts(t.rec)
     assert "GCS connection loss: switching to Return" in texts, texts
 
@@ -130,13 +150,13 @@ def test_ground_station_silence_returns_home_and_lands(vehicle_factory):
 
 
 def test_small_battery_returns_at_critical_and_ends_landed_at_home(vehicle_factory):
-    vehicle = vehicle_factory(speedup=SPEEDUP)
+    vehicle = vehicle_factory(speedup=2 * SPEEDUP)
     t = AutopilotTester(vehicle)
     home = t.home()
     t.record()
     f32 = mavlink.MAV_PARAM_TYPE_REAL32
     set_params(t, {
-        "BAT1_CAPACITY": (130000.0, f32),
+        "BAT1_CAPACITY": (60000.0, f32),  # about 8 minutes of hover
         "BAT_CRIT_THR": (0.25, f32),
         "BAT_EMERGEN_THR": (0.03, f32),
         "COM_LOW_BAT_ACT": (3, mavlink.MAV_PARAM_TYPE_INT32),
@@ -144,11 +164,13 @@ def test_small_battery_returns_at_critical_and_ends_landed_at_home(vehicle_facto
     t.upload(out_and_loiter(home, 150.0, 900.0))
     t.arm()
     t.start_mission(0, 2)
-    fly_until(t, 400.0, lambda r: mode_of(last(r, "HEARTBEAT")) == RETURN_MODE, False,
+    fly_until(t, 600.0, airborne, False, "airborne (planned and taken off)")
+    fly_until(t, 600.0, lambda r: mode_of(last(r, "HEARTBEAT")) == RETURN_MODE, False,
               "in Return at the critical battery level")
-    bat = last(t.rec, "BATTERY_STATUS")
-    assert bat is not None and bat.battery_remaining <= 26, bat
-    assert bat.charge_state >= mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL, bat.to_dict()
+    bat = t.wait("BATTERY_STATUS", 5.0,
+                 lambda m: m.charge_state >= mavlink.MAV_BATTERY_CHARGE_STATE_CRITICAL,
+                 "charge state CRITICAL")
+    assert bat.battery_remaining <= 26, bat.to_dict()
     assert bat.current_battery > 100 * 100, f"cA {bat.current_battery}: hundreds of amperes"
     texts = statustexts(t.rec)
     assert "Low battery level, return advised" in texts, texts

@@ -303,3 +303,4 @@ fn a_higher_priority_failsafe_is_not_undone_by_a_lower_one() {
     assert_eq!(v.mode(), FlightMode::Land, "Hold is less severe than Land");
     assert!(format!("{ev:?}").contains("Failsafe warning: traffic"), "{ev:?}");
 }
+
