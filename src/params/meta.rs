@@ -6,6 +6,9 @@
 //! groups, finite `min ≤ default ≤ max`, integral INT32 values inside the i32 range) and returns
 //! them sorted by name, which is the stable `param_index` order.
 //!
+//! An optional `values = [...]` lists the only values allowed (PX4's enum values: an action
+//! number PX4 does not list is refused like an out-of-range value).
+//!
 //! When a set value takes effect ([`Apply`]) is optional per entry: `reboot_required = true`
 //! (PX4's field: only after a restart), `apply = "disarmed"` (at once while disarmed on the
 //! ground, else at the next disarm on the ground) or `apply = "never"` (accepted and stored for
@@ -108,6 +111,8 @@ pub struct ParamMeta {
     pub description: String,
     /// When a set value takes effect.
     pub apply: Apply,
+    /// The only values allowed (PX4's enum list), empty when any value in range is.
+    pub values: Vec<f64>,
 }
 
 /// A metadata file that does not parse or validate. Fix the TOML file it names.
@@ -155,6 +160,8 @@ struct RawEntry {
     reboot_required: bool,
     #[serde(default)]
     apply: Option<String>,
+    #[serde(default)]
+    values: Vec<f64>,
 }
 
 fn apply_of(group: &str, raw: &RawEntry) -> Result<Apply, MetaError> {
@@ -198,6 +205,7 @@ pub fn parse_groups(groups: &[(&str, &str)]) -> Result<Vec<ParamMeta>, MetaError
                 max: raw.max,
                 unit: raw.unit,
                 description: raw.description,
+                values: raw.values,
             };
             validate(&meta)?;
             if let Some(prev) = all.iter().find(|m| m.name == meta.name) {
@@ -253,6 +261,12 @@ fn validate(m: &ParamMeta) -> Result<(), MetaError> {
     }
     if m.description.trim().is_empty() {
         return Err(invalid(m, "description is empty; say what the parameter does".into()));
+    }
+    if let Some(v) = m.values.iter().find(|v| !(m.min..=m.max).contains(*v)) {
+        return Err(invalid(m, format!("values lists {v}, outside min..max")));
+    }
+    if !m.values.is_empty() && !m.values.contains(&m.default) {
+        return Err(invalid(m, format!("default {} is not in values", m.default)));
     }
     Ok(())
 }

@@ -78,6 +78,16 @@ pub enum ParamError {
         /// The value given.
         value: f64,
     },
+    /// Not one of the values the metadata lists (an action number PX4 does not define).
+    #[error("parameter {name}: value {value} is not one of {values}; pick one of those")]
+    NotListed {
+        /// Parameter name.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The allowed values, comma-separated.
+        values: String,
+    },
     /// Outside `min..=max`.
     #[error("parameter {name}: value {value} is out of range {min}..{max}{unit}")]
     OutOfRange {
@@ -279,6 +289,10 @@ pub fn check(meta: &ParamMeta, value: ParamValue) -> Result<(), ParamError> {
     };
     if !in_range {
         return Err(out_of_range(meta, v));
+    }
+    if !meta.values.is_empty() && !meta.values.contains(&v) {
+        let list: Vec<String> = meta.values.iter().map(|x| x.to_string()).collect();
+        return Err(ParamError::NotListed { name, value: v, values: list.join(", ") });
     }
     Ok(())
 }

@@ -130,6 +130,9 @@ fn refusal_text(store: &ParamStore, err: &ParamError) -> String {
             let (v, lo, hi) = (short(ty, *value), short(ty, *min), short(ty, *max));
             format!("{name}={v} refused: {lo}..{hi}")
         }
+        ParamError::NotListed { name, value, values } => {
+            format!("{name}={value} refused: one of {values}")
+        }
     }
 }
 

@@ -304,3 +304,14 @@ fn a_higher_priority_failsafe_is_not_undone_by_a_lower_one() {
     assert!(format!("{ev:?}").contains("Failsafe warning: traffic"), "{ev:?}");
 }
 
+
+#[test]
+fn an_action_number_px4_does_not_list_is_refused_with_the_list() {
+    let mut p = ParamStore::from_embedded().expect("params");
+    let err = p.set("NAV_DLL_ACT", 4.0).expect_err("4 is not a NAV_DLL_ACT action");
+    assert!(err.to_string().contains("not one of 0, 1, 2, 3, 5, 6"), "{err}");
+    assert_eq!(p.get_f64("NAV_DLL_ACT"), Some(0.0), "unchanged");
+    p.set("NAV_DLL_ACT", 5.0).expect("Terminate is listed");
+    assert!(p.set("GF_ACTION", 6.0).is_err());
+    assert!(p.set("COM_LOW_BAT_ACT", 3.0).is_ok());
+}
