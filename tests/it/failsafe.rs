@@ -304,7 +304,6 @@ fn a_higher_priority_failsafe_is_not_undone_by_a_lower_one() {
     assert!(format!("{ev:?}").contains("Failsafe warning: traffic"), "{ev:?}");
 }
 
-
 #[test]
 fn an_action_number_px4_does_not_list_is_refused_with_the_list() {
     let mut p = ParamStore::from_embedded().expect("params");
