@@ -34,6 +34,7 @@ pub const GROUPS: &[(&str, &str)] = &[
     ("failure", include_str!("../../params/failure.toml")),
     ("traffic", include_str!("../../params/traffic.toml")),
     ("manual", include_str!("../../params/manual.toml")),
+    ("battery", include_str!("../../params/battery.toml")),
 ];
 
 /// All embedded parameter metadata, validated, sorted by name (the `param_index` order).

@@ -66,6 +66,8 @@ pub struct Helicopter {
     track_alt_ref_m: Option<f64>,
     touched_down: bool,
     rotor_faults: RotorFaults,
+    /// Rotor shaft energy drawn since it was last taken, J.
+    energy_j: f64,
 }
 
 /// Largest distance between a velocity target's virtual altitude reference and the altitude
@@ -106,6 +108,7 @@ impl Helicopter {
             track_alt_ref_m: None,
             touched_down: false,
             rotor_faults: RotorFaults::default(),
+            energy_j: 0.0,
         }
     }
 
@@ -187,6 +190,7 @@ impl Helicopter {
         }
         let wind = self.dist.wind_ned_mps();
         self.model.step(&self.applied, &wind, self.dt_s);
+        self.energy_j += self.model.last_power_w() * self.dt_s;
         if matches!(cmd, Directive::Land { .. }) && self.model.on_ground() {
             self.touched_down = true;
         }
@@ -390,6 +394,11 @@ impl Helicopter {
     /// The wind of the last step, NED, m/s, and its gust standard deviation, m/s.
     pub fn wind(&self) -> (Vector3<f64>, f64) {
         (self.dist.last_wind_ned_mps(), self.dist.gust_std_mps())
+    }
+
+    /// The rotor shaft energy drawn since the last call, J (the battery takes it every tick).
+    pub fn take_energy_j(&mut self) -> f64 {
+        std::mem::take(&mut self.energy_j)
     }
 
     /// The true state.

@@ -25,6 +25,7 @@ pub mod snapshot;
 pub mod state;
 pub mod traffic;
 mod traffic_avoid;
+pub mod watchdogs;
 pub mod zones;
 
 pub use snapshot::Snapshot;
@@ -127,6 +128,8 @@ pub struct Vehicle {
     orbit: Option<orbit::Orbit>,
     /// Altitude, Stabilized and Manual: the heading and altitude references.
     attitude_modes: manual_attitude::AttitudeModeState,
+    /// What the failsafe detectors remember between ticks.
+    watch: watchdogs::Watch,
 }
 
 impl Vehicle {
@@ -162,6 +165,7 @@ impl Vehicle {
             manual: manual::ManualState::default(),
             orbit: None,
             attitude_modes: manual_attitude::AttitudeModeState::default(),
+            watch: watchdogs::Watch::default(),
         }
     }
 
@@ -235,10 +239,13 @@ impl Vehicle {
         self.traffic_stage(now, missions, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
-        // 5. bookkeeping: path error, battery.
+        // 5. bookkeeping: path error, battery (the rotor energy of this tick).
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
-        self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
-        // 5. settings that wait for the ground.
+        let energy_j = self.heli.take_energy_j();
+        self.battery.drain(energy_j, dt_s, &self.cfg.battery);
+        // 6. watchdogs: battery levels, data link, geofence → failsafes.
+        self.watchdogs(missions, now, &mut events);
+        // 7. settings that wait for the ground.
         self.apply_pending_cfg();
         events
     }
@@ -286,6 +293,7 @@ impl Vehicle {
 
     fn set_disarmed(&mut self) {
         self.armed = false;
+        self.release_failsafe_mode();
         self.ground = commander::GroundWatch::default();
         self.script = Script::default();
     }
