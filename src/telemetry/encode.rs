@@ -35,7 +35,101 @@ pub fn encode(stream: Stream, v: &Snapshot<'_>, now: SimTime) -> MavMessage {
         Stream::VfrHud => vfr_hud(v),
         Stream::BatteryStatus => battery_status(v),
         Stream::MissionCurrent => mission_current(v),
+        Stream::PositionTargetLocalNed => position_target_local_ned(v, now),
+        Stream::PositionTargetGlobalInt => position_target_global_int(v, now),
     }
+}
+
+/// Whether `stream` has something to say now: POSITION_TARGET_* only while a position or
+/// velocity target is flown in Offboard (as PX4); every other stream always.
+pub fn active(stream: Stream, v: &Snapshot<'_>) -> bool {
+    match stream {
+        Stream::PositionTargetLocalNed | Stream::PositionTargetGlobalInt => {
+            v.offboard_track().is_some()
+        }
+        _ => true,
+    }
+}
+
+/// The offboard target's parts as f32 triples and the POSITION_TARGET_TYPEMASK of what it
+/// does not give (everything ignored when no target is flown).
+struct TargetParts {
+    pos: [f32; 3],
+    vel: [f32; 3],
+    acc: [f32; 3],
+    yaw: f32,
+    yaw_rate: f32,
+    mask: PositionTargetTypemask,
+}
+
+fn target_parts(v: &Snapshot<'_>) -> TargetParts {
+    let t = v.offboard_track().unwrap_or_default();
+    let f = |x: Option<nalgebra::Vector3<f64>>| x.map_or([0.0; 3], |x| x.map(|c| c as f32).into());
+    let mut mask = PositionTargetTypemask::empty();
+    let mut ignore = |given: bool, bits: u16| {
+        if !given {
+            mask |= PositionTargetTypemask::from_bits_truncate(bits);
+        }
+    };
+    ignore(t.pos_ned_m.is_some(), 0x0007);
+    ignore(t.vel_ned_mps.is_some(), 0x0038);
+    ignore(t.acc_ned_mps2.is_some(), 0x01C0);
+    ignore(t.yaw_rad.is_some(), 0x0400);
+    ignore(t.yaw_rate_radps.is_some(), 0x0800);
+    TargetParts {
+        pos: f(t.pos_ned_m),
+        vel: f(t.vel_ned_mps),
+        acc: f(t.acc_ned_mps2),
+        yaw: t.yaw_rad.unwrap_or(0.0) as f32,
+        yaw_rate: t.yaw_rate_radps.unwrap_or(0.0) as f32,
+        mask,
+    }
+}
+
+/// POSITION_TARGET_LOCAL_NED: the offboard target in LOCAL_NED (home origin).
+fn position_target_local_ned(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
+    let p = target_parts(v);
+    MavMessage::POSITION_TARGET_LOCAL_NED(POSITION_TARGET_LOCAL_NED_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        x: p.pos[0],
+        y: p.pos[1],
+        z: p.pos[2],
+        vx: p.vel[0],
+        vy: p.vel[1],
+        vz: p.vel[2],
+        afx: p.acc[0],
+        afy: p.acc[1],
+        afz: p.acc[2],
+        yaw: p.yaw,
+        yaw_rate: p.yaw_rate,
+        type_mask: p.mask,
+        coordinate_frame: MavFrame::MAV_FRAME_LOCAL_NED,
+    })
+}
+
+/// POSITION_TARGET_GLOBAL_INT: the offboard target with its position as latitude, longitude
+/// (degE7) and altitude above mean sea level (frame GLOBAL_INT).
+#[expect(deprecated, reason = "PX4 reports POSITION_TARGET_GLOBAL_INT in MAV_FRAME_GLOBAL_INT")]
+fn position_target_global_int(v: &Snapshot<'_>, now: SimTime) -> MavMessage {
+    let p = target_parts(v);
+    let pos = v.offboard_track().and_then(|t| t.pos_ned_m);
+    let g = pos.map(|n| crate::geo::LocalFrame::new(v.home()).to_geo(n));
+    MavMessage::POSITION_TARGET_GLOBAL_INT(POSITION_TARGET_GLOBAL_INT_DATA {
+        time_boot_ms: now.time_boot_ms(),
+        lat_int: g.map_or(0, |g| deg_to_e7(g.lat_deg)),
+        lon_int: g.map_or(0, |g| deg_to_e7(g.lon_deg)),
+        alt: g.map_or(0.0, |g| g.alt_amsl_m as f32),
+        vx: p.vel[0],
+        vy: p.vel[1],
+        vz: p.vel[2],
+        afx: p.acc[0],
+        afy: p.acc[1],
+        afz: p.acc[2],
+        yaw: p.yaw,
+        yaw_rate: p.yaw_rate,
+        type_mask: p.mask,
+        coordinate_frame: MavFrame::MAV_FRAME_GLOBAL_INT,
+    })
 }
 
 /// HEARTBEAT with PX4 base/custom mode (checklist §9).

@@ -7,14 +7,14 @@
 //! * **Per-message floor** ([`min_interval`]): a requested interval shorter than the floor is
 //!   raised to it (the request is still ACCEPTED, and MESSAGE_INTERVAL reports the interval in
 //!   force). State streams (ATTITUDE, ATTITUDE_QUATERNION, GLOBAL_POSITION_INT,
-//!   LOCAL_POSITION_NED, GPS_RAW_INT, VFR_HUD) have a floor of [`FAST_FLOOR`] = 10 ms (100 Hz,
+//!   LOCAL_POSITION_NED, GPS_RAW_INT, VFR_HUD, POSITION_TARGET_*) have a floor of [`FAST_FLOOR`] = 10 ms (100 Hz,
 //!   PX4's ONBOARD ATTITUDE rate); status streams (SYS_STATUS, EXTENDED_SYS_STATE,
 //!   MISSION_CURRENT, HOME_POSITION, BATTERY_STATUS) [`STATUS_FLOOR`] = 100 ms (10 Hz). So a
 //!   SET_MESSAGE_INTERVAL of 1 µs or a REQUEST_DATA_STREAM at 65535 Hz asks for at most 100 Hz.
 //! * **Per-link budget** ([`Budget`]): at most [`BUDGET_PER_S`] = 500 messages per simulated
 //!   second leave one link, with bursts of up to [`BUDGET_BURST`] = 50 (a token bucket refilled
 //!   at 500/s that holds at most 50), so any one simulated second carries at most 550 messages
-//!   (the ONBOARD defaults need 263/s, NORMAL 45/s). Replies (ACKs, PARAM_VALUE, MISSION_*,
+//!   (the ONBOARD defaults need 263/s, 283/s in Offboard; NORMAL 45/s, 47/s in Offboard). Replies (ACKs, PARAM_VALUE, MISSION_*,
 //!   STATUSTEXT) are charged to the budget but never dropped; HEARTBEAT is neither charged nor
 //!   dropped. When the bucket is empty, due telemetry is dropped, the longest-waiting stream
 //!   first served, the others skipped to their next interval.
@@ -45,8 +45,14 @@ pub fn min_interval(s: Stream) -> SimDuration {
     use Stream::*;
     match s {
         Heartbeat => HEARTBEAT_INTERVAL,
-        Attitude | AttitudeQuaternion | GlobalPositionInt | LocalPositionNed | GpsRawInt
-        | VfrHud => FAST_FLOOR,
+        Attitude
+        | AttitudeQuaternion
+        | GlobalPositionInt
+        | LocalPositionNed
+        | GpsRawInt
+        | VfrHud
+        | PositionTargetLocalNed
+        | PositionTargetGlobalInt => FAST_FLOOR,
         SysStatus | ExtendedSysState | MissionCurrent | HomePosition | BatteryStatus => {
             STATUS_FLOOR
         }

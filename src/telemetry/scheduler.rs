@@ -33,10 +33,14 @@ pub enum Stream {
     HomePosition,
     /// EXTENDED_SYS_STATE (245).
     ExtendedSysState,
+    /// POSITION_TARGET_LOCAL_NED (85): the offboard target, sent only while in Offboard.
+    PositionTargetLocalNed,
+    /// POSITION_TARGET_GLOBAL_INT (87): the offboard target, sent only while in Offboard.
+    PositionTargetGlobalInt,
 }
 
 /// Every stream, in a fixed order (the order due messages are emitted in).
-pub const ALL_STREAMS: [Stream; 12] = [
+pub const ALL_STREAMS: [Stream; 14] = [
     Stream::Heartbeat,
     Stream::SysStatus,
     Stream::ExtendedSysState,
@@ -49,6 +53,8 @@ pub const ALL_STREAMS: [Stream; 12] = [
     Stream::VfrHud,
     Stream::BatteryStatus,
     Stream::MissionCurrent,
+    Stream::PositionTargetLocalNed,
+    Stream::PositionTargetGlobalInt,
 ];
 
 impl Stream {
@@ -67,6 +73,8 @@ impl Stream {
             Stream::BatteryStatus => 147,
             Stream::HomePosition => 242,
             Stream::ExtendedSysState => 245,
+            Stream::PositionTargetLocalNed => 85,
+            Stream::PositionTargetGlobalInt => 87,
         }
     }
 
@@ -106,6 +114,8 @@ pub fn default_rate_hz(profile: LinkProfile, s: Stream) -> f64 {
         (LinkProfile::Onboard, LocalPositionNed) => 30.0,
         (LinkProfile::Onboard, Attitude) => 100.0,
         (LinkProfile::Onboard, AttitudeQuaternion) => 50.0,
+        (LinkProfile::Normal, PositionTargetLocalNed | PositionTargetGlobalInt) => 1.0,
+        (LinkProfile::Onboard, PositionTargetLocalNed | PositionTargetGlobalInt) => 10.0,
     }
 }
 
@@ -145,15 +155,25 @@ impl Scheduler {
     /// budget; when the budget runs out, the streams that waited longest are sent and the rest
     /// are dropped for this interval (rescheduled as if sent).
     pub fn due(&mut self, now: SimTime) -> Vec<Stream> {
+        self.due_where(now, |_| true)
+    }
+
+    /// As [`Scheduler::due`], for the streams that have something to say now (`active`): an
+    /// inactive stream that falls due is skipped to its next interval without taking a token
+    /// (POSITION_TARGET_* outside Offboard).
+    pub fn due_where(&mut self, now: SimTime, active: impl Fn(Stream) -> bool) -> Vec<Stream> {
         self.budget.refill(now);
         let mut due: Vec<(SimTime, Stream)> = Vec::new();
         for st in ALL_STREAMS {
             let i = st.index();
             let Some(iv) = self.interval[i] else { continue };
             if self.next_due[i] <= now {
-                due.push((self.next_due[i], st));
+                let waited = self.next_due[i];
                 let next = self.next_due[i] + iv;
                 self.next_due[i] = if next <= now { now + iv } else { next };
+                if active(st) {
+                    due.push((waited, st));
+                }
             }
         }
         // Longest-waiting first (stable: ties keep ALL_STREAMS order).

@@ -99,6 +99,7 @@ impl Vehicle {
         if mode == self.mode && (mode != FlightMode::Mission || planned) {
             return Ok(events);
         }
+        self.external_entry(mode, now).map_err(Refusal)?;
         if self.armed
             && let Err(reason) = self.enter_armed(mode, missions, now, &mut events)
         {
@@ -289,7 +290,8 @@ impl Vehicle {
         let op = self.script.current();
         let landing = matches!(op, Some(Op::Land { .. } | Op::Disarm { .. }));
         let taking_off = matches!(op, Some(Op::Climb { target_ned_m, .. })
-            if -target_ned_m.z > alt_m + 0.2);
+            if -target_ned_m.z > alt_m + 0.2)
+            || self.offboard_climbing(alt_m);
         if alt_m > ON_GROUND_BELOW_M || landing || taking_off {
             self.ground.since = None;
             return;

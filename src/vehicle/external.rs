@@ -5,17 +5,28 @@
 
 use super::{FlightMode, Vehicle};
 use crate::guidance::Directive;
+use crate::time::SimTime;
 
 impl Vehicle {
     /// Whether `mode` (an external one) can be entered at all.
     pub(super) fn external_mode_supported(&self, mode: FlightMode) -> bool {
-        let _ = mode;
-        false
+        matches!(mode, FlightMode::Offboard)
+    }
+
+    /// Why `mode` (an external one) cannot be entered at `now`, if it cannot.
+    pub(super) fn external_entry(&self, mode: FlightMode, now: SimTime) -> Result<(), String> {
+        match mode {
+            FlightMode::Offboard => self.offboard_entry(now),
+            _ => Ok(()),
+        }
     }
 
     /// The directive for the external mode being flown, or None (no external mode, or nothing
     /// asked yet: the vehicle holds).
     pub(super) fn external_directive(&self) -> Option<Directive<'static>> {
-        None
+        match self.mode {
+            FlightMode::Offboard => self.offboard_directive(),
+            _ => None,
+        }
     }
 }

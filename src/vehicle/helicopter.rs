@@ -262,7 +262,8 @@ impl Helicopter {
     /// altitude reference moving at its climb rate; an acceleration is feed-forward (alone: from
     /// the velocity the vehicle has); the heading is the target's, turned by its yaw rate, or
     /// kept. Feed-forwards enter as leads on the loops' references: an acceleration `a` adds
-    /// `a/K_v` to the velocity reference (the velocity loop's P gain) and `a_up/K_d` to the
+    /// `a/(K_v + D)` to the velocity reference (the velocity loop's P gain and the drag
+    /// feed-forward's slope) and `a_up/K_d` to the
     /// climb-rate reference (the height loop's D gain); a yaw rate `r` leads the heading by
     /// `r·K_d/K_p` of the yaw loop, so the loops give `a` and `r` in steady state.
     fn track(&mut self, target: &TrackTarget, pos: &Vector3<f64>) -> Setpoint {
@@ -293,8 +294,13 @@ impl Helicopter {
                 }
             }
         };
-        if g.velocity.kp > 0.0 {
-            sp.vel_ref_ne_mps += acc.xy() / g.velocity.kp;
+        // The velocity loop's drag feed-forward grows with the lead too: divide by both.
+        let af = self.model.airframe();
+        let speed = sp.vel_ref_ne_mps.norm();
+        let drag = af.linear_drag_per_s
+            + 0.5 * af.air_density_kgpm3 * af.drag_area_m2[0] * speed / af.mass_kg;
+        if g.velocity.kp + drag > 0.0 {
+            sp.vel_ref_ne_mps += acc.xy() / (g.velocity.kp + drag);
         }
         if g.height.kd > 0.0 {
             sp.climb_ref_mps += -acc.z / g.height.kd;

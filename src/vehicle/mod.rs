@@ -15,6 +15,7 @@ pub mod external;
 pub mod failsafe;
 pub mod helicopter;
 pub mod modes;
+pub mod offboard;
 pub mod planning;
 pub mod script;
 pub mod snapshot;
@@ -111,6 +112,8 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// Offboard setpoints: the newest, its arrival history, refusals said.
+    offboard: offboard::Offboard,
 }
 
 impl Vehicle {
@@ -141,6 +144,7 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            offboard: offboard::Offboard::default(),
         }
     }
 
@@ -186,7 +190,6 @@ impl Vehicle {
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
     /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
     pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
-        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
@@ -199,6 +202,8 @@ impl Vehicle {
         self.on_script_events(ops, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
+        // Failsafe detectors: offboard setpoints lost.
+        self.offboard_watch(missions, now, &mut events);
         // 5. bookkeeping: path error, battery.
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);

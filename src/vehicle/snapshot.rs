@@ -115,6 +115,15 @@ impl<'a> Snapshot<'a> {
         -self.pos_ned_m().z
     }
 
+    /// The position/velocity target flown in Offboard (None in other modes and for an
+    /// attitude target).
+    pub fn offboard_track(&self) -> Option<crate::guidance::TrackTarget> {
+        match self.vehicle.offboard_target() {
+            Some(super::offboard::OffboardTarget::Track(t)) => Some(t),
+            _ => None,
+        }
+    }
+
     /// Heading (yaw) in radians, −π..π, from the attitude.
     pub fn yaw_rad(&self) -> f64 {
         self.att_frd_to_ned().euler_angles().2

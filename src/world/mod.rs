@@ -225,6 +225,9 @@ impl World {
             MavMessage::PARAM_REQUEST_LIST(_)
             | MavMessage::PARAM_REQUEST_READ(_)
             | MavMessage::PARAM_SET(_) => self.handle_params(link, from, msg, now, out),
+            MavMessage::SET_POSITION_TARGET_LOCAL_NED(_)
+            | MavMessage::SET_POSITION_TARGET_GLOBAL_INT(_)
+            | MavMessage::SET_ATTITUDE_TARGET(_) => self.handle_setpoint(msg, now, out),
             MavMessage::FILE_TRANSFER_PROTOCOL(d) => {
                 out.extend(ftp::answer(d, from, self.own).map(|m| reply(link, from, m)));
             }
@@ -275,6 +278,17 @@ impl World {
             }
             _ => {}
         }
+    }
+
+    /// An offboard setpoint addressed to this vehicle goes to it (others are ignored); a
+    /// refusal is said once per reason.
+    fn handle_setpoint(&mut self, msg: &MavMessage, now: SimTime, out: &mut Vec<Outbound>) {
+        let Some(sp) = crate::protocol::setpoint::decode(msg) else { return };
+        if !self.own.is_addressed_by(sp.target_system, sp.target_component) {
+            return;
+        }
+        let events = self.vehicle.offboard_setpoint(sp.setpoint, now);
+        self.apply_vehicle_events(events, out);
     }
 
     fn handle_mission(
@@ -379,7 +393,7 @@ impl World {
     fn emit_telemetry(&mut self, t: SimTime, out: &mut Vec<Outbound>) {
         let snap = self.vehicle.snapshot(&self.missions);
         for (i, sched) in self.links.iter_mut().enumerate() {
-            for stream in sched.due(t) {
+            for stream in sched.due_where(t, |st| encode::active(st, &snap)) {
                 out.push(Outbound::msg(
                     Dest::Link(LinkId(i as u8)),
                     encode::encode(stream, &snap, t),
