@@ -44,6 +44,7 @@ bench: build venv
 	$(CARGO) bench
 	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/boot_time.py
 	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/flight_bench.py
+	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python tests_py/bench/offboard_cpu.py
 
 ## Soak/fuzz a real vehicle with 10^6 datagrams: heartbeat gaps, RSS, state, SIGTERM (one line).
 fuzz: build venv

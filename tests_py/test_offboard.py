@@ -159,9 +159,8 @@ def test_mavsdk_offboard_attitude_square(vehicle_factory, mavsdk_factory):
     wait_near(v, tel, (0, 0, -ALT_M), 30.0, what="climbed in position form")
     pitch = -6.0
     thrust = 0.5 / math.cos(math.radians(pitch))
-    moved = []
+    gained = []
     for yaw in (0.0, 90.0, 180.0, 270.0):
-        before = ned(tel)
         off.set_attitude(Attitude(0.0, pitch, yaw, thrust))
 
         def reached():
@@ -169,15 +168,19 @@ def test_mavsdk_offboard_attitude_square(vehicle_factory, mavsdk_factory):
             return (abs(e.pitch_deg - pitch) < 2.0
                     and abs((e.yaw_deg - yaw + 180) % 360 - 180) < 3.0)
         wait_until(reached, v.wall_s(10.0), f"attitude pitch {pitch} yaw {yaw}", poll_s=0.05)
+        before = vel(tel)
         time.sleep(v.wall_s(3.0, slack_s=0.0))
-        after = ned(tel)
-        moved.append((after[0] - before[0], after[1] - before[1]))
+        after = vel(tel)
+        # Nose down accelerates forward: the velocity gained points along the heading.
+        nose = (math.cos(math.radians(yaw)), math.sin(math.radians(yaw)))
+        gained.append((after[0] - before[0]) * nose[0] + (after[1] - before[1]) * nose[1])
+        # Attitude mode does not hold altitude: forward flight adds translational lift, as on a
+        # real helicopter. The thrust near hover must neither drop it nor let it run away.
+        alt = -ned(tel)[2]
+        assert 3.0 < alt < 30.0, f"altitude near the thrust's hover: {alt} m"
         off.set_attitude(Attitude(0.0, 0.0, yaw, 0.5))
         time.sleep(v.wall_s(2.0, slack_s=0.0))
-        assert abs(-after[2] - ALT_M) < 4.0, f"altitude kept by the thrust: {after}"
-    # Nose down flies forward: north, east, south, west in turn.
-    signs = [(moved[0][0], 1), (moved[1][1], 1), (moved[2][0], -1), (moved[3][1], -1)]
-    assert all(d * s > 2.0 for d, s in signs), f"legs {moved}"
+    assert all(g > 1.0 for g in gained), f"speed gained along the nose per leg: {gained}"
     stop_and_land(v, tel, act, off)
 
 

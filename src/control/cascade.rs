@@ -187,7 +187,7 @@ impl CascadeController {
         let q = &sensed.att_frd_to_ned;
         let tilt_cos = 1.0 - 2.0 * (q.i * q.i + q.j * q.j);
         self.terms.height = h;
-        Ok(self.mix(sensed, h.output, tilt_cos, &alpha, speed_frac))
+        Ok(self.mix(sensed, h.output, tilt_cos, &alpha, speed_frac, None))
     }
 
     /// One control step of the attitude path: the stabilisers and the yaw loop towards `sp`'s
@@ -218,11 +218,14 @@ impl CascadeController {
         // Thrust 2·t·m·g along the body axis: the mixer's vertical acceleration at tilt 1.
         let accel_up = (2.0 * sp.thrust_frac.clamp(0.0, 1.0) - 1.0) * GRAVITY_MPS2;
         self.terms.height = PidOutput::default();
-        Ok(self.mix(sensed, accel_up, 1.0, &alpha, speed_frac))
+        // The collective for that thrust in still air: a climb or descent then changes the
+        // inflow as on a real rotor, so a fixed thrust settles at a climb rate.
+        Ok(self.mix(sensed, accel_up, 1.0, &alpha, speed_frac, Some(0.0)))
     }
 
-    /// Collective for vertical acceleration `accel_up` at `tilt_cos`, cyclic and tail for body
-    /// angular acceleration `alpha`.
+    /// Collective for vertical acceleration `accel_up` at `tilt_cos` (the inflow from body-z
+    /// air speed `body_w_mps`, None: the measured one), cyclic and tail for body angular
+    /// acceleration `alpha`.
     fn mix(
         &self,
         sensed: &RigidBodyState,
@@ -230,10 +233,13 @@ impl CascadeController {
         tilt_cos: f64,
         alpha: &Vector3<f64>,
         speed_frac: f64,
+        body_w_mps: Option<f64>,
     ) -> Actuators {
         let af = &self.airframe;
         let rc = &self.coeffs;
-        let body_w = sensed.att_frd_to_ned.inverse_transform_vector(&sensed.vel_ned_mps).z;
+        let body_w = body_w_mps.unwrap_or_else(|| {
+            sensed.att_frd_to_ned.inverse_transform_vector(&sensed.vel_ned_mps).z
+        });
         let (collective, thrust_n) =
             mixer::collective(af, rc, accel_up, tilt_cos, speed_frac, body_w);
         let rate = &sensed.rate_frd_radps;

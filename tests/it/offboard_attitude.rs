@@ -63,7 +63,8 @@ fn thrust_above_hover_climbs_and_below_descends() {
             let target = AttitudeTarget::attitude(UnitQuaternion::identity(), thrust);
             fly(&mut h, target, 3.0, |_, _| {});
             let climb = -h.true_state().vel_ned_mps.z;
-            assert!(climb * sign > 1.0, "{name}: thrust {thrust} gives climb {climb} m/s");
+            // A fixed thrust settles at a climb rate (the inflow changes as on a real rotor).
+            assert!(climb * sign > 0.3, "{name}: thrust {thrust} gives climb {climb} m/s");
         }
     }
 }
