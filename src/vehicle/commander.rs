@@ -276,6 +276,8 @@ impl Vehicle {
     /// * touching the ground outside a landing (the script flies anything but a Land, its
     ///   disarm or a climb away from the ground) after having flown is a failure: the
     ///   vehicle stays down, disarms and says so;
+    /// * taking off is a climb op of the script, or in Offboard a target that climbs
+    ///   (`Vehicle::offboard_climbing`);
     /// * armed on the ground and not taking off, it disarms after COM_DISARM_PRFLT if it has
     ///   not flown since arming, after COM_DISARM_LAND if it has (touchdown in Hold, Return,
     ///   a mission) or when Land is the mode. A script's own Land/disarm ops do their part.
