@@ -112,6 +112,7 @@ impl Vehicle {
         if mode == self.mode && (mode != FlightMode::Mission || planned) {
             return Ok(events);
         }
+        self.external_entry(mode, now).map_err(Refusal)?;
         if self.armed
             && let Err(reason) = self.enter_armed(mode, missions, now, &mut events)
         {
@@ -289,6 +290,8 @@ impl Vehicle {
     /// * touching the ground outside a landing (the script flies anything but a Land, its
     ///   disarm or a climb away from the ground) after having flown is a failure: the
     ///   vehicle stays down, disarms and says so;
+    /// * taking off is a climb op of the script, or in Offboard a target that climbs
+    ///   (`Vehicle::offboard_climbing`);
     /// * armed on the ground and not taking off, it disarms after COM_DISARM_PRFLT if it has
     ///   not flown since arming, after COM_DISARM_LAND if it has (touchdown in Hold, Return,
     ///   a mission) or when Land is the mode. A script's own Land/disarm ops do their part.
@@ -304,7 +307,8 @@ impl Vehicle {
         let landing = matches!(op, Some(Op::Land { .. } | Op::Disarm { .. }));
         let taking_off = matches!(op, Some(Op::Climb { target_ned_m, .. })
             if -target_ned_m.z > alt_m + 0.2)
-            || self.sticks_climbing(now);
+            || self.sticks_climbing(now)
+            || self.offboard_climbing(alt_m);
         if alt_m > ON_GROUND_BELOW_M || landing || taking_off {
             self.ground.since = None;
             return;

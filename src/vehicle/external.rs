@@ -15,6 +15,7 @@ impl Vehicle {
             mode,
             FlightMode::Position
                 | FlightMode::Orbit
+                | FlightMode::Offboard
                 | FlightMode::Altitude
                 | FlightMode::Stabilized
                 | FlightMode::Manual
@@ -45,6 +46,14 @@ impl Vehicle {
         self.attitude_modes_step(now, dt_s);
     }
 
+    /// Why `mode` (an external one) cannot be entered at `now`, if it cannot.
+    pub(super) fn external_entry(&self, mode: FlightMode, now: SimTime) -> Result<(), String> {
+        match mode {
+            FlightMode::Offboard => self.offboard_entry(now),
+            _ => Ok(()),
+        }
+    }
+
     /// The directive for the external mode being flown, or None (no external mode, or nothing
     /// asked yet: the vehicle holds).
     pub(super) fn external_directive(&self) -> Option<Directive<'static>> {
@@ -54,6 +63,7 @@ impl Vehicle {
             FlightMode::Altitude | FlightMode::Stabilized | FlightMode::Manual => {
                 self.attitude_modes_directive()
             }
+            FlightMode::Offboard => self.offboard_directive(),
             _ => None,
         }
     }

@@ -18,6 +18,7 @@ pub mod helicopter;
 pub mod manual;
 pub mod manual_attitude;
 pub mod modes;
+pub mod offboard;
 pub mod orbit;
 pub mod planning;
 pub mod script;
@@ -130,6 +131,8 @@ pub struct Vehicle {
     attitude_modes: manual_attitude::AttitudeModeState,
     /// What the failsafe detectors remember between ticks.
     watch: watchdogs::Watch,
+    /// Offboard setpoints: the newest, its arrival history, refusals said.
+    offboard: offboard::Offboard,
 }
 
 impl Vehicle {
@@ -166,6 +169,7 @@ impl Vehicle {
             orbit: None,
             attitude_modes: manual_attitude::AttitudeModeState::default(),
             watch: watchdogs::Watch::default(),
+            offboard: offboard::Offboard::default(),
         }
     }
 
@@ -239,6 +243,8 @@ impl Vehicle {
         self.traffic_stage(now, missions, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
+        // Failsafe detectors: offboard setpoints lost.
+        self.offboard_watch(missions, now, &mut events);
         // 5. bookkeeping: path error, battery (the rotor energy of this tick).
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         let energy_j = self.heli.take_energy_j();
