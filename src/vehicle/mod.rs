@@ -8,11 +8,13 @@
 //! [`Vehicle::snapshot`], a view computed from the owner (nothing is copied or synchronised).
 //! The vehicle never builds MAVLink messages.
 
+pub mod airspace;
 pub mod battery;
 pub mod commander;
 pub mod config;
 pub mod external;
 pub mod failsafe;
+pub mod fence_guard;
 pub mod helicopter;
 pub mod modes;
 pub mod planning;
@@ -111,6 +113,8 @@ pub struct Vehicle {
     planning: planning::Planning,
     /// Ground rules: whether it has flown since arming, and since when it sits on the ground.
     ground: commander::GroundWatch,
+    /// The fence guard's episode and a way out of a zone being flown.
+    airspace: airspace::Airspace,
 }
 
 impl Vehicle {
@@ -141,6 +145,7 @@ impl Vehicle {
             failsafes: failsafe::Failsafes::default(),
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
+            airspace: airspace::Airspace::default(),
         }
     }
 
@@ -186,17 +191,18 @@ impl Vehicle {
     /// Moves the vehicle from its time to `now` (the world calls it every [`LOGIC_TICK`]);
     /// `missions` holds the stored mission and fence (a failsafe's Return plans around it).
     pub fn tick(&mut self, now: SimTime, missions: &MissionStore) -> Vec<VehicleEvent> {
-        let _ = missions;
         let mut events = Vec::new();
         let from = self.now;
         let now = now.max(from);
         self.now = now;
         // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
-        self.fly_physics(from, now, &mut events);
+        self.fly_physics(from, now, missions, &mut events);
         // 2. the script judges the new state: items current and reached, ops done.
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
         self.on_script_events(ops, &mut events);
+        // …and carries on once a way out of a zone is flown.
+        self.airspace_tick(missions, now, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
         // 5. bookkeeping: path error, battery.
@@ -207,12 +213,20 @@ impl Vehicle {
         events
     }
 
-    /// Runs the physics from `from` to `to` with the directive of the moment; a controller
-    /// failure disarms.
-    fn fly_physics(&mut self, from: SimTime, to: SimTime, events: &mut Vec<VehicleEvent>) {
+    /// Runs the physics from `from` to `to` with the directive of the moment (an external
+    /// one limited by the fence guard); a controller failure disarms.
+    fn fly_physics(
+        &mut self,
+        from: SimTime,
+        to: SimTime,
+        missions: &MissionStore,
+        events: &mut Vec<VehicleEvent>,
+    ) {
         let external = self.external_directive();
         let directive = match external {
-            Some(d) if self.armed && self.script.is_empty() => d,
+            Some(d) if self.armed && self.script.is_empty() => {
+                self.guard_external(d, missions.fence(), to, events)
+            }
             _ => directive_for(self.armed, &self.script, self.heli.on_ground(), &self.hold),
         };
         if let Err(e) = self.heli.advance(&directive, from, to) {

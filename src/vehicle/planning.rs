@@ -16,6 +16,7 @@ use super::{FlightMode, MissionState, Outcome, Refusal, Severity, Vehicle, Vehic
 use crate::geo::LocalFrame;
 use crate::mission::fence::Fence;
 use crate::mission::nav::NavStep;
+use crate::mission::store::MissionStore;
 use crate::time::SimTime;
 use crate::vehicle::config::VehicleConfig;
 use nalgebra::Vector3;
@@ -116,6 +117,10 @@ pub(super) struct PendingPlan {
     arming: bool,
     /// Not yet handed out.
     request: Option<PlanRequest>,
+    /// A goto's target, NED m.
+    goto_ned_m: Option<Vector3<f64>>,
+    /// A replan after the fence changed: a failure is GF_ACTION.
+    airspace: bool,
 }
 
 /// Deferred-planning state of the vehicle.
@@ -191,7 +196,18 @@ impl Vehicle {
         let id = self.planning.last_id;
         let purpose = req.purpose();
         let on_ground = self.heli.on_ground();
-        let p = PendingPlan { id, purpose, arming: false, request: Some(req) };
+        let goto_ned_m = match req.job {
+            Job::Goto { target_ned_m } => Some(target_ned_m),
+            _ => None,
+        };
+        let p = PendingPlan {
+            id,
+            purpose,
+            arming: false,
+            request: Some(req),
+            goto_ned_m,
+            airspace: false,
+        };
         self.planning.pending = Some(p);
         let what = match purpose {
             PlanPurpose::Mission => "mission",
@@ -210,6 +226,18 @@ impl Vehicle {
         p.arming = true;
         self.armed = false;
         true
+    }
+
+    /// The target of the goto whose plan is pending, NED m.
+    pub(super) fn pending_goto(&self) -> Option<Vector3<f64>> {
+        self.planning.pending.as_ref().and_then(|p| p.goto_ned_m)
+    }
+
+    /// Marks the pending plan as a replan after a fence change (a failure is GF_ACTION).
+    pub(super) fn mark_airspace_replan(&mut self) {
+        if let Some(p) = self.planning.pending.as_mut() {
+            p.airspace = true;
+        }
     }
 
     /// Whether an arming waits for its plan (a repeated arm request changes nothing).
@@ -233,8 +261,15 @@ impl Vehicle {
     /// The result of plan `id`: flown if it is the plan the vehicle waits for and the vehicle
     /// is still in the mode it was for (and armed, or for an arming that waits: still
     /// disarmed, then it arms); `None` if dropped (stale or unknown). A failure holds in the
-    /// air (or leaves a waiting arming disarmed) and is the refusal.
-    pub fn plan_finished(&mut self, id: u64, result: PlanResult, now: SimTime) -> Option<Outcome> {
+    /// air (or leaves a waiting arming disarmed) and is the refusal; a replan after a fence
+    /// change that fails takes GF_ACTION instead (around the fence of `missions`).
+    pub fn plan_finished(
+        &mut self,
+        id: u64,
+        result: PlanResult,
+        missions: &MissionStore,
+        now: SimTime,
+    ) -> Option<Outcome> {
         let p = self.planning.pending.take_if(|p| p.id == id)?;
         if self.armed == p.arming || self.mode != p.purpose.mode() {
             return None;
@@ -252,6 +287,10 @@ impl Vehicle {
                 Some(Ok(events))
             }
             Err(reason) if p.arming => Some(Err(Refusal(format!("Arming denied: {reason}")))),
+            Err(reason) if p.airspace => {
+                self.no_route(&reason, missions, now, &mut events);
+                Some(Ok(events))
+            }
             Err(reason) => {
                 self.hold_here();
                 self.mode = FlightMode::Hold;

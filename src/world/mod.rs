@@ -298,9 +298,14 @@ impl World {
         out.extend(r.replies.into_iter().map(|(to, m)| reply(link, to, m)));
         self.say_all(r.notices, out);
         let mut changed = false;
+        let mut fence_changed = false;
         for ev in r.events {
             match ev {
                 MissionEvent::Commit(change) => {
+                    let fence = match &change {
+                        MissionChange::Replace { kind, .. } => *kind == MissionKind::Fence,
+                        MissionChange::Clear(kinds) => kinds.contains(&MissionKind::Fence),
+                    };
                     let verdict = self.commit_mission_change(change);
                     let committed = verdict.is_ok();
                     let done = self.mission_svc.finish_commit(verdict);
@@ -309,6 +314,7 @@ impl World {
                         continue;
                     }
                     changed = true;
+                    fence_changed |= fence;
                 }
                 MissionEvent::SetCurrent(seq) => {
                     if !self.missions.set_current(seq) {
@@ -322,7 +328,12 @@ impl World {
             out.push(Outbound::msg(Dest::AllLinks, encode::mission_current(&self.snapshot())));
         }
         if changed {
-            let events = self.vehicle.mission_changed(&self.missions, now);
+            // A new fence reroutes every mode (the mission too); a new mission replans itself.
+            let events = if fence_changed {
+                self.vehicle.fence_changed(&self.missions, now)
+            } else {
+                self.vehicle.mission_changed(&self.missions, now)
+            };
             self.apply_vehicle_events(events, out);
         }
     }

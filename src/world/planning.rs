@@ -59,7 +59,7 @@ impl World {
         now: SimTime,
         out: &mut Vec<Outbound>,
     ) {
-        let code = match self.vehicle.plan_finished(id, result, now) {
+        let code = match self.vehicle.plan_finished(id, result, &self.missions, now) {
             Some(Ok(events)) => {
                 self.apply_vehicle_events(events, out);
                 MavResult::MAV_RESULT_ACCEPTED

@@ -6,6 +6,7 @@ mod control_guidance;
 mod dynamics_disturbance;
 mod dynamics_params;
 mod dynamics_physics;
+mod fence_guard;
 mod ground_rules;
 mod mission_files;
 mod mission_protocol;

@@ -119,6 +119,11 @@ impl Script {
         self.ops.front()
     }
 
+    /// The last op (a goto's final hold).
+    pub fn last(&self) -> Option<&Op> {
+        self.ops.back()
+    }
+
     /// The guidance directive for the current op (`None` when the script is empty).
     pub fn directive(&self) -> Option<Directive<'_>> {
         let start = self.started.unwrap_or(SimTime::ZERO);
