@@ -22,6 +22,7 @@ mod planner_flight;
 mod planner_mission_file;
 mod planner_props;
 mod planner_unit;
+mod replan;
 mod signing;
 mod signing_world;
 mod smoothing_plan;
