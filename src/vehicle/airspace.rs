@@ -300,6 +300,8 @@ impl Vehicle {
             Severity::Warning,
             format!("Fence: too close to {zone}; leaving by the shortest way ({dist:.0} m)"),
         ));
+        // A plan still being made was made for the old fence.
+        self.drop_pending_plan();
         self.airspace.escape = Some(Escape { to_ned_m: to, mode: self.mode, then });
         let wait = Op::Wait { pos_ned_m: to, duration_s: f64::INFINITY, yaw_rad: None, seq: None };
         self.run_script(vec![wait], now, events);

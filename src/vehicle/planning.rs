@@ -233,6 +233,11 @@ impl Vehicle {
         self.planning.pending.as_ref().and_then(|p| p.goto_ned_m)
     }
 
+    /// Forgets the plan waited for (its result is dropped as stale when it comes).
+    pub(super) fn drop_pending_plan(&mut self) {
+        self.planning.pending = None;
+    }
+
     /// Marks the pending plan as a replan after a fence change (a failure is GF_ACTION).
     pub(super) fn mark_airspace_replan(&mut self) {
         if let Some(p) = self.planning.pending.as_mut() {

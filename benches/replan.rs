@@ -1,0 +1,112 @@
+//! In-flight replanning (`cargo bench --bench replan`): a vehicle flies a 20 km, 10-waypoint
+//! loop (20 m cells) and is one minute into it when a fence with a new no-flight zone across
+//! the rest of the route arrives. With deferred planning (as the runtime runs it) the vehicle
+//! holds and hands out a plan request; timed: `Vehicle::fence_changed` (the checks and the
+//! request) plus `PlanRequest::run` (the replan of the remaining route around the new zone).
+//!
+//! Before the criterion group runs, one pass is printed (wall clock) with the plan's size.
+#![expect(clippy::disallowed_methods, reason = "benchmarks measure wall time")]
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use hexpilot::geo::{GeoPoint, LocalFrame};
+use hexpilot::mission::item::{MissionItem, MissionKind, cmd, frame};
+use hexpilot::mission::store::MissionStore;
+use hexpilot::params::ParamStore;
+use hexpilot::time::{SimDuration, SimTime};
+use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::{FlightMode, LOGIC_TICK, Vehicle, VehicleEvent};
+use nalgebra::Vector3;
+use std::hint::black_box;
+use std::time::Instant;
+
+const HOME: GeoPoint = GeoPoint { lat_deg: 58.3925, lon_deg: 15.5708, alt_amsl_m: 90.0 };
+
+fn item(seq: u16, command: u16, ned: (f64, f64, f64), p1: f32, kind: MissionKind) -> MissionItem {
+    let g = LocalFrame::new(HOME).to_geo(Vector3::new(ned.0, ned.1, -ned.2));
+    let fence = kind == MissionKind::Fence;
+    MissionItem {
+        seq,
+        frame: if fence { frame::GLOBAL } else { frame::GLOBAL_RELATIVE_ALT },
+        command,
+        current: seq == 0,
+        autocontinue: true,
+        param1: p1,
+        param2: 0.0,
+        param3: 0.0,
+        param4: if fence { 0.0 } else { f32::NAN },
+        x: (g.lat_deg * 1e7).round() as i32,
+        y: (g.lon_deg * 1e7).round() as i32,
+        z: ned.2 as f32,
+        kind,
+    }
+}
+
+/// A loop of 10 waypoints on a 3.25 km circle through home (about 20 km), at 40 m.
+fn loop_mission() -> Vec<MissionItem> {
+    let m = MissionKind::Mission;
+    let r = 3250.0;
+    let mut items = vec![item(0, cmd::NAV_TAKEOFF, (0.0, 0.0, 40.0), 0.0, m)];
+    for k in 1..=10u16 {
+        let a = f64::from(k) * std::f64::consts::TAU / 10.0;
+        let ned = (r * a.sin(), r - r * a.cos(), 40.0);
+        items.push(item(k, cmd::NAV_WAYPOINT, ned, 0.0, m));
+    }
+    items
+}
+
+/// The vehicle one minute into the loop, deferred planning on, and the store with the new
+/// fence: a 150 m no-flight circle across the first leg, ahead of the vehicle.
+fn scenario() -> (Vehicle, MissionStore, SimTime) {
+    let cfg = VehicleConfig::from_params(&ParamStore::from_embedded().expect("params"));
+    let mut store = MissionStore::new();
+    store.replace(MissionKind::Mission, loop_mission()).expect("mission");
+    let mut v = Vehicle::new(cfg, HOME);
+    let mut t = SimTime::ZERO;
+    v.arm(false, &store, t).expect("arm");
+    v.set_mode(FlightMode::Mission, &store, t).expect("mission");
+    let end = t + SimDuration::from_secs(60);
+    while t < end {
+        t += LOGIC_TICK;
+        for e in v.tick(t, &store) {
+            if let VehicleEvent::ItemCurrent(seq) = e {
+                store.set_current(seq);
+            }
+        }
+    }
+    v.set_deferred_planning(true);
+    // Ahead on leg 1 (home → waypoint 1, bearing 18°): 1.2 km along it.
+    let (n, e) = (1200.0 * 18f64.to_radians().cos(), 1200.0 * 18f64.to_radians().sin());
+    let fence = vec![item(0, cmd::FENCE_CIRCLE_EXCLUSION, (n, e, 0.0), 150.0, MissionKind::Fence)];
+    store.replace(MissionKind::Fence, fence).expect("fence");
+    (v, store, t)
+}
+
+/// One in-flight replan: the fence change (the vehicle holds) and the plan it asks for.
+fn replan(v: &Vehicle, store: &MissionStore, t: SimTime) -> usize {
+    let mut v = v.clone();
+    v.fence_changed(store, t);
+    assert!(v.pending_plan().is_some(), "the vehicle holds and waits for the plan");
+    let (_, req) = v.take_plan_request().expect("a plan request");
+    req.run().expect("a route around the new zone").len()
+}
+
+fn bench(c: &mut Criterion) {
+    let (v, store, t) = scenario();
+    let p = v.true_pos_ned_m();
+    let t0 = Instant::now();
+    let ops = replan(&v, &store, t);
+    let ms = t0.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "in-flight replan, 20 km loop, new zone ahead: {ms:.1} ms (one pass, {ops} ops, from {:.0} m N {:.0} m E)",
+        p.x, p.y
+    );
+    let mut g = c.benchmark_group("replan");
+    g.sample_size(10);
+    g.bench_function("in_flight_20km_new_zone", |b| {
+        b.iter(|| black_box(replan(black_box(&v), &store, t)))
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
