@@ -12,8 +12,10 @@ use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::item::{MissionItem, MissionKind, cmd, frame};
 use hexpilot::mission::store::MissionStore;
 use hexpilot::params::ParamStore;
+use hexpilot::planner::zones::ZoneNe;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::config::VehicleConfig;
+use hexpilot::vehicle::script::ops::Op;
 use hexpilot::vehicle::{FlightMode, LOGIC_TICK, Vehicle, VehicleEvent};
 use nalgebra::Vector3;
 use std::hint::black_box;
@@ -55,7 +57,7 @@ fn loop_mission() -> Vec<MissionItem> {
 }
 
 /// The vehicle one minute into the loop, deferred planning on, and the store with the new
-/// fence: a 150 m no-flight circle across the first leg, ahead of the vehicle.
+/// fence: a 150 m no-flight circle on the planned route 800 m ahead of the vehicle.
 fn scenario() -> (Vehicle, MissionStore, SimTime) {
     let cfg = VehicleConfig::from_params(&ParamStore::from_embedded().expect("params"));
     let mut store = MissionStore::new();
@@ -74,28 +76,56 @@ fn scenario() -> (Vehicle, MissionStore, SimTime) {
         }
     }
     v.set_deferred_planning(true);
-    // Ahead on leg 1 (home → waypoint 1, bearing 18°): 1.2 km along it.
-    let (n, e) = (1200.0 * 18f64.to_radians().cos(), 1200.0 * 18f64.to_radians().sin());
+    // 800 m further along the planned route than the vehicle (on the first leg).
+    let pts: Vec<[f64; 3]> =
+        v.planned_travels().iter().flat_map(|tr| &tr.plan.points).map(|q| q.ned_m).collect();
+    let here = v.true_pos_ned_m();
+    let d2 = |q: &[f64; 3]| (q[0] - here.x).powi(2) + (q[1] - here.y).powi(2);
+    let k0 = (0..pts.len()).min_by(|&a, &b| d2(&pts[a]).total_cmp(&d2(&pts[b]))).unwrap_or(0);
+    let mut along = 0.0;
+    let mut k = k0;
+    while k + 1 < pts.len() && along < 800.0 {
+        along += ((pts[k + 1][0] - pts[k][0]).powi(2) + (pts[k + 1][1] - pts[k][1]).powi(2)).sqrt();
+        k += 1;
+    }
+    let (n, e) = (pts[k][0], pts[k][1]);
     let fence = vec![item(0, cmd::FENCE_CIRCLE_EXCLUSION, (n, e, 0.0), 150.0, MissionKind::Fence)];
     store.replace(MissionKind::Fence, fence).expect("fence");
     (v, store, t)
 }
 
 /// One in-flight replan: the fence change (the vehicle holds) and the plan it asks for.
-fn replan(v: &Vehicle, store: &MissionStore, t: SimTime) -> usize {
+fn replan(v: &Vehicle, store: &MissionStore, t: SimTime) -> Vec<Op> {
     let mut v = v.clone();
     v.fence_changed(store, t);
     assert!(v.pending_plan().is_some(), "the vehicle holds and waits for the plan");
     let (_, req) = v.take_plan_request().expect("a plan request");
-    req.run().expect("a route around the new zone").len()
+    req.run().expect("a route around the new zone")
 }
 
 fn bench(c: &mut Criterion) {
     let (v, store, t) = scenario();
     let p = v.true_pos_ned_m();
+    let zone = &ZoneNe::from_fence(store.fence(), &LocalFrame::new(HOME))[0];
+    let crossed = v.planned_travels().iter().flat_map(|tr| &tr.plan.points).any(|q| {
+        let d = zone.signed_distance_m((q.ned_m[0], q.ned_m[1]));
+        d < 0.0 && q.ned_m[0] > p.x
+    });
+    assert!(crossed, "the route ahead crosses the new zone");
     let t0 = Instant::now();
     let ops = replan(&v, &store, t);
     let ms = t0.elapsed().as_secs_f64() * 1e3;
+    for op in &ops {
+        if let Op::Follow { travel, .. } = op {
+            let clear = travel
+                .plan
+                .points
+                .iter()
+                .all(|q| zone.signed_distance_m((q.ned_m[0], q.ned_m[1])) > 0.0);
+            assert!(clear, "the new route keeps out of the zone");
+        }
+    }
+    let ops = ops.len();
     println!(
         "in-flight replan, 20 km loop, new zone ahead: {ms:.1} ms (one pass, {ops} ops, from {:.0} m N {:.0} m E)",
         p.x, p.y
@@ -103,7 +133,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("replan");
     g.sample_size(10);
     g.bench_function("in_flight_20km_new_zone", |b| {
-        b.iter(|| black_box(replan(black_box(&v), &store, t)))
+        b.iter(|| black_box(replan(black_box(&v), &store, t).len()))
     });
     g.finish();
 }
