@@ -1,7 +1,8 @@
 """The airspace changing in flight (docs/protocol.md, "Airspace in flight"): a MAVSDK Geofence
 upload during a mission, with a no-flight zone across the rest of the route, is accepted, the
 vehicle replans around it (holding while the runtime plans) and finishes the mission without
-one GLOBAL_POSITION_INT inside the new zone."""
+one GLOBAL_POSITION_INT inside the new zone; a MAVSDK Offboard velocity stream aimed at a
+no-flight zone stops the vehicle short of it (the fence guard), with a STATUSTEXT naming it."""
 
 import time
 
@@ -87,3 +88,72 @@ def test_geofence_upload_during_a_mission_replans_around_the_new_zone(flight_veh
     b = B.latlon(home)
     d_b = distance_m(samples[-1][1], samples[-1][2], b[0], b[1])
     assert d_b <= 5.0, f"the mission ended {d_b:.1f} m from its last waypoint"
+
+
+# Offboard: a MAVSDK velocity stream aimed at a no-flight square 40 m north.
+OFFBOARD_SPEEDUP = 2.0
+WALL_NE = [(40, -60), (100, -60), (100, 60), (40, 60)]
+MARGIN_M = 5.0  # HEX_MARGIN_M's default
+GPS_NOISE_M = 1.5
+
+
+def test_offboard_velocity_stream_at_a_zone_stops_short_of_it(vehicle_factory, mavsdk_factory):
+    import math
+
+    from mavsdk.plugins.action import Action
+    from mavsdk.plugins.geofence import FenceType, Geofence, GeofenceData, Point, Polygon
+    from mavsdk.plugins.offboard import Offboard, VelocityNedYaw
+    from mavsdk.plugins.param import Param
+    from mavsdk.plugins.telemetry import FlightMode, Telemetry
+
+    from hexpilot_test import mavsdk_udpin_url
+
+    v = vehicle_factory(speedup=OFFBOARD_SPEEDUP)
+    system = mavsdk_factory(mavsdk_udpin_url(v)).first_autopilot(timeout_s=10.0)
+    tel, act, off, par = Telemetry(system), Action(system), Offboard(system), Param(system)
+    wait_until(tel.health_all_ok, 10.0, "MAVSDK health_all_ok")
+    bounded(par.set_param_float, "COM_OF_LOSS_T", 3.0, timeout_s=10, what="COM_OF_LOSS_T")
+    home = home_of(v)
+    polygon = [offset_deg(home[0], home[1], n, e) for n, e in WALL_NE]
+    zone = Polygon(points=[Point(lat, lon) for lat, lon in polygon],
+                   fence_type=FenceType.EXCLUSION)
+    bounded(Geofence(system).upload_geofence, GeofenceData(polygons=[zone], circles=[]),
+            timeout_s=30, what="upload_geofence")
+
+    def ned():
+        p = tel.position_velocity_ned().position
+        return (p.north_m, p.east_m, p.down_m)
+
+    def speed():
+        w = tel.position_velocity_ned().velocity
+        return math.hypot(w.north_m_s, w.east_m_s)
+
+    rec = BackgroundRecorder(v.gcs, v.sysid)
+    try:
+        set_message_rate(v.gcs, v, mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, POSITION_RATE_HZ)
+        bounded(act.arm, timeout_s=10, what="arm")
+        off.set_velocity_ned(VelocityNedYaw(0, 0, 0, 0))
+        bounded(off.start, timeout_s=10, what="offboard start")
+        wait_until(lambda: tel.flight_mode() == FlightMode.OFFBOARD, 5.0, "flight mode OFFBOARD")
+        off.set_velocity_ned(VelocityNedYaw(0, 0, -2.0, 0))
+        wait_until(lambda: -ned()[2] > 10.0, v.wall_s(20.0), "climbed to 10 m")
+        off.set_velocity_ned(VelocityNedYaw(5.0, 0, 0, 0))
+        wait_until(lambda: ned()[0] > 15.0, v.wall_s(20.0), "flying north at 5 m/s")
+        # Still asked for 5 m/s north: it must come to a stop short of the zone and stay.
+        wait_until(lambda: speed() < 0.3, v.wall_s(40.0), "stopped short of the zone")
+        time.sleep(v.wall_s(5.0, slack_s=0.0))
+        end = ned()
+        assert speed() < 0.5, f"stays stopped: {speed():.2f} m/s"
+        bounded(off.stop, timeout_s=10, what="offboard stop")
+    finally:
+        rec.stop()
+
+    gap = WALL_NE[0][0] - end[0]
+    assert gap > 0.8 * MARGIN_M - GPS_NOISE_M, f"stopped {gap:.1f} m short of the zone"
+    assert gap < MARGIN_M + 6.0, f"stopped {gap:.1f} m short: too far (it was asked to go on)"
+    texts = statustexts(rec)
+    assert any("Fence: setpoint limited" in t for t in texts), texts
+    samples = [(m.lat / 1e7, m.lon / 1e7) for m in rec.all("GLOBAL_POSITION_INT")]
+    assert len(samples) > 100, f"only {len(samples)} position samples"
+    inside = [s for s in samples if inside_polygon(s[0], s[1], polygon)]
+    assert not inside, f"{len(inside)} position samples inside the zone, first {inside[0]}"

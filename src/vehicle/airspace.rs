@@ -13,7 +13,7 @@ use super::failsafe::{FailsafeAction, FailsafeCause};
 use super::fence_guard::FenceGuard;
 use super::script::ops::Op;
 use super::{FlightMode, Severity, Vehicle, VehicleEvent};
-use crate::guidance::Directive;
+use crate::guidance::{Directive, TrackTarget};
 use crate::mission::fence::Fence;
 use crate::mission::item::MissionKind;
 use crate::mission::store::MissionStore;
@@ -91,7 +91,14 @@ struct Escape {
 pub(super) struct Airspace {
     episode: Episode,
     escape: Option<Escape>,
+    /// The guard for the stored fence, with the fence version it was built for.
+    guard: Option<(u32, FenceGuard)>,
+    /// When a position setpoint in a zone was last refused aloud.
+    refusal_said: Option<SimTime>,
 }
+
+/// A refused position setpoint is said again only after this long.
+pub const ZONE_REFUSAL_REPEAT: SimDuration = SimDuration::from_secs(10);
 
 impl Vehicle {
     /// The fence guard for `fence` with this vehicle's margin (HEX_MARGIN_M) and braking
@@ -101,20 +108,62 @@ impl Vehicle {
         FenceGuard::new(fence, &self.frame, margin, self.cfg.gains.guidance.brake_mps2)
     }
 
+    /// Keeps the guard for the stored fence (rebuilt when the fence or the margin changed).
+    pub(super) fn refresh_guard(&mut self, missions: &MissionStore) {
+        let version = missions.version(MissionKind::Fence);
+        let margin = self.cfg.planner.margin_m;
+        let fresh = self.airspace.guard.as_ref().is_some_and(|(v, g)| {
+            *v == version
+                && g.margin_m() == margin
+                && !(g.is_empty() && !missions.fence().zones.is_empty())
+        });
+        if !fresh {
+            self.airspace.guard = Some((version, self.fence_guard(missions.fence())));
+        }
+    }
+
+    /// Why an external position target inside a zone (or its margin) of the stored fence is
+    /// refused, said at most every [`ZONE_REFUSAL_REPEAT`]: `Some(events)` when refused.
+    pub(super) fn refuse_in_zone(
+        &mut self,
+        target: &TrackTarget,
+        now: SimTime,
+    ) -> Option<Vec<VehicleEvent>> {
+        let pos = target.pos_ned_m?;
+        let (_, guard) = self.airspace.guard.as_ref()?;
+        let why = guard.refusal(pos)?;
+        let due = self
+            .airspace
+            .refusal_said
+            .is_none_or(|t| now.saturating_since(t) >= ZONE_REFUSAL_REPEAT);
+        if !due {
+            return Some(Vec::new());
+        }
+        self.airspace.refusal_said = Some(now);
+        let text = format!("Setpoint refused: {why}; keeping the previous one");
+        Some(vec![VehicleEvent::Said(Severity::Warning, text)])
+    }
+
+    /// A hold where the vehicle is, facing where it faces.
+    pub(super) fn sensed_yaw_hold(&self) -> TrackTarget {
+        let s = self.heli.sensed_state();
+        TrackTarget::hold(s.pos_ned_m, s.euler_rad().2)
+    }
+
     /// An external directive limited by the fence guard; says which zone limits it once per
     /// episode.
     pub(super) fn guard_external(
         &mut self,
         d: Directive<'static>,
-        fence: &Fence,
         now: SimTime,
         events: &mut Vec<VehicleEvent>,
     ) -> Directive<'static> {
         let Directive::Track(target) = d else { return d };
-        if fence.zones.is_empty() {
+        let Some((_, guard)) = self.airspace.guard.as_ref() else { return d };
+        if guard.is_empty() {
             return d;
         }
-        let g = self.fence_guard(fence).limit(&target, self.pos_ned_m());
+        let g = guard.limit(&target, self.pos_ned_m());
         if let Some(zone) = self.airspace.episode.update(g.zone.as_deref(), now) {
             let m = self.cfg.planner.margin_m;
             events.push(VehicleEvent::Said(
@@ -133,6 +182,7 @@ impl Vehicle {
             self.mission_state = MissionState::NotStarted;
         }
         self.airspace.escape = None;
+        self.refresh_guard(missions);
         if !self.armed || self.heli.on_ground() {
             return events;
         }

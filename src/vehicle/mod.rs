@@ -17,6 +17,7 @@ pub mod failsafe;
 pub mod fence_guard;
 pub mod helicopter;
 pub mod modes;
+pub mod offboard;
 pub mod planning;
 pub mod script;
 pub mod snapshot;
@@ -115,6 +116,8 @@ pub struct Vehicle {
     ground: commander::GroundWatch,
     /// The fence guard's episode and a way out of a zone being flown.
     airspace: airspace::Airspace,
+    /// Offboard setpoints: the newest, its arrival history, refusals said.
+    offboard: offboard::Offboard,
 }
 
 impl Vehicle {
@@ -146,6 +149,7 @@ impl Vehicle {
             planning: planning::Planning::default(),
             ground: commander::GroundWatch::default(),
             airspace: airspace::Airspace::default(),
+            offboard: offboard::Offboard::default(),
         }
     }
 
@@ -195,8 +199,9 @@ impl Vehicle {
         let from = self.now;
         let now = now.max(from);
         self.now = now;
+        self.refresh_guard(missions);
         // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
-        self.fly_physics(from, now, missions, &mut events);
+        self.fly_physics(from, now, &mut events);
         // 2. the script judges the new state: items current and reached, ops done.
         let ops = self.advance_script(now);
         // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
@@ -205,6 +210,8 @@ impl Vehicle {
         self.airspace_tick(missions, now, &mut events);
         // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
+        // Failsafe detectors: offboard setpoints lost.
+        self.offboard_watch(missions, now, &mut events);
         // 5. bookkeeping: path error, battery.
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         self.battery.drain(now.saturating_since(from), self.armed, &self.cfg);
@@ -215,18 +222,10 @@ impl Vehicle {
 
     /// Runs the physics from `from` to `to` with the directive of the moment (an external
     /// one limited by the fence guard); a controller failure disarms.
-    fn fly_physics(
-        &mut self,
-        from: SimTime,
-        to: SimTime,
-        missions: &MissionStore,
-        events: &mut Vec<VehicleEvent>,
-    ) {
+    fn fly_physics(&mut self, from: SimTime, to: SimTime, events: &mut Vec<VehicleEvent>) {
         let external = self.external_directive();
         let directive = match external {
-            Some(d) if self.armed && self.script.is_empty() => {
-                self.guard_external(d, missions.fence(), to, events)
-            }
+            Some(d) if self.armed && self.script.is_empty() => self.guard_external(d, to, events),
             _ => directive_for(self.armed, &self.script, self.heli.on_ground(), &self.hold),
         };
         if let Err(e) = self.heli.advance(&directive, from, to) {
