@@ -113,9 +113,9 @@ impl Vehicle {
         let version = missions.version(MissionKind::Fence);
         let margin = self.cfg.planner.margin_m;
         let fresh = self.airspace.guard.as_ref().is_some_and(|(v, g)| {
-            *v == version
-                && g.margin_m() == margin
-                && !(g.is_empty() && !missions.fence().zones.is_empty())
+            // (A store swapped for another with the same version: its zones tell.)
+            let same_zones = !g.is_empty() || missions.fence().zones.is_empty();
+            *v == version && g.margin_m() == margin && same_zones
         });
         if !fresh {
             self.airspace.guard = Some((version, self.fence_guard(missions.fence())));

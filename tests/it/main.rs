@@ -7,6 +7,7 @@ mod dynamics_disturbance;
 mod dynamics_params;
 mod dynamics_physics;
 mod fence_guard;
+mod fence_guard_offboard;
 mod ground_rules;
 mod mission_files;
 mod mission_protocol;
