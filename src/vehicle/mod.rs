@@ -8,12 +8,14 @@
 //! [`Vehicle::snapshot`], a view computed from the owner (nothing is copied or synchronised).
 //! The vehicle never builds MAVLink messages.
 
+pub mod airspace;
 pub mod battery;
 pub mod commander;
 pub mod config;
 pub mod external;
 pub mod failsafe;
 pub mod failures;
+pub mod fence_guard;
 pub mod helicopter;
 pub mod manual;
 pub mod manual_attitude;
@@ -131,6 +133,8 @@ pub struct Vehicle {
     attitude_modes: manual_attitude::AttitudeModeState,
     /// What the failsafe detectors remember between ticks.
     watch: watchdogs::Watch,
+    /// The fence guard's episode and a way out of a zone being flown.
+    airspace: airspace::Airspace,
     /// Offboard setpoints: the newest, its arrival history, refusals said.
     offboard: offboard::Offboard,
 }
@@ -169,6 +173,7 @@ impl Vehicle {
             orbit: None,
             attitude_modes: manual_attitude::AttitudeModeState::default(),
             watch: watchdogs::Watch::default(),
+            airspace: airspace::Airspace::default(),
             offboard: offboard::Offboard::default(),
         }
     }
@@ -228,40 +233,42 @@ impl Vehicle {
         let from = self.now;
         let now = now.max(from);
         self.now = now;
-        // 0. the modes flown from outside: stick loss, the stick target.
+        // 1. outside input: stick loss, the stick target; the fence guard for this fence.
         let dt_s = now.saturating_since(from).as_secs_f64();
         self.external_step(now, dt_s, missions, &mut events);
-        // 1. guidance → control → actuators → wind → model, in whole fixed physics steps.
+        self.refresh_guard(missions);
+        // 2. physics: guidance → control → actuators → wind → model, whole fixed steps;
         self.fly_physics(from, now, &mut events);
-        // 1b. reactions to injected failures (position estimate lost: land).
+        //    then the reactions to injected failures (position estimate lost: land).
         self.failure_reactions(missions, now, &mut events);
-        // 2. the script judges the new state: items current and reached, ops done.
+        // 3. script: it judges the new state: items current and reached, ops done.
         let ops = self.advance_script(now);
-        // 3. the commander reacts: mission finished, Takeoff → Hold, disarm after landing.
+        // 4. commander: mission finished, Takeoff → Hold, disarm after landing; traffic too
+        //    close or a route to replan around it; a way out of a new zone flown.
         self.on_script_events(ops, &mut events);
-        // 3b. traffic: act on a target too close, replan around the moving zones.
         self.traffic_stage(now, missions, &mut events);
-        // 4. the ground rules: no armed vehicle left on the ground (COM_DISARM_*).
+        self.airspace_tick(missions, now, &mut events);
+        // 5. ground rules: no armed vehicle left on the ground (COM_DISARM_*).
         self.ground_rules(now, &mut events);
-        // Failsafe detectors: offboard setpoints lost.
+        // 6. failsafe detectors: offboard setpoints lost (the others after the battery).
         self.offboard_watch(missions, now, &mut events);
-        // 5. bookkeeping: path error, battery (the rotor energy of this tick).
+        // 7. bookkeeping: path error, battery (the rotor energy of this tick).
         self.max_cross_track_m = self.max_cross_track_m.max(self.cross_track_m());
         let energy_j = self.heli.take_energy_j();
         self.battery.drain(energy_j, dt_s, &self.cfg.battery);
-        // 6. watchdogs: battery levels, data link, geofence → failsafes.
+        // 8. watchdogs: battery levels, data link, geofence → failsafes.
         self.watchdogs(missions, now, &mut events);
-        // 7. settings that wait for the ground.
+        // 9. settings that wait for the ground.
         self.apply_pending_cfg();
         events
     }
 
-    /// Runs the physics from `from` to `to` with the directive of the moment; a controller
-    /// failure disarms.
+    /// Runs the physics from `from` to `to` with the directive of the moment (an external
+    /// one limited by the fence guard); a controller failure disarms.
     fn fly_physics(&mut self, from: SimTime, to: SimTime, events: &mut Vec<VehicleEvent>) {
         let external = self.external_directive();
         let directive = match external {
-            Some(d) if self.armed && self.script.is_empty() => d,
+            Some(d) if self.armed && self.script.is_empty() => self.guard_external(d, to, events),
             _ => directive_for(self.armed, &self.script, self.heli.on_ground(), &self.hold),
         };
         if let Err(e) = self.heli.advance(&directive, from, to) {

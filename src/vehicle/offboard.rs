@@ -123,6 +123,14 @@ impl Vehicle {
         match setpoint {
             Ok(SetpointRequest::Position(p)) => {
                 let t = self.resolve_track(&p);
+                if let Some(said) = self.refuse_in_zone(&t, now) {
+                    // A position in a zone (src/vehicle/airspace.rs): the previous target (or
+                    // a hold here) stays, and the stream still counts as alive.
+                    let s = self.sensed_yaw_hold();
+                    let keep = self.offboard.target.unwrap_or(OffboardTarget::Track(s));
+                    self.offboard.record(keep, now);
+                    return said;
+                }
                 self.offboard.record(OffboardTarget::Track(t), now);
                 Vec::new()
             }

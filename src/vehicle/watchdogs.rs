@@ -122,7 +122,9 @@ impl Vehicle {
         events: &mut Vec<VehicleEvent>,
     ) {
         let cause = FailsafeCause::GeofenceBreach;
-        let breach = if self.armed { self.geofence_breach(missions) } else { None };
+        // Leaving a zone that a new fence put around the vehicle is the reaction already.
+        let watching = self.armed && !self.escaping_zone();
+        let breach = if watching { self.geofence_breach(missions) } else { None };
         let Some(what) = breach else {
             if self.failsafe_active(cause) {
                 let since = *self.watch.inside_since.get_or_insert(now);
