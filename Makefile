@@ -37,7 +37,7 @@ $(VENV)/.installed: tests_py/requirements.txt
 venv: $(VENV)/.installed
 
 test-py: build venv
-	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python -m pytest -q -n 2 --dist loadfile tests_py
+	HEXPILOT_BIN=$(abspath $(BIN)) $(VENV)/bin/python -m pytest -q -n 3 --dist load tests_py
 
 ## Benchmarks (results go to docs/benchmarks.md by hand, with machine and date).
 bench: build venv
