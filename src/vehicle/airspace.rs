@@ -177,6 +177,28 @@ impl Vehicle {
     /// The fence was replaced or cleared: what the vehicle flies is rerouted around the new
     /// zones (see the module documentation).
     pub fn fence_changed(&mut self, missions: &MissionStore, now: SimTime) -> Vec<VehicleEvent> {
+        let flying = self.armed && !self.heli.on_ground();
+        let events = self.reroute_for_fence(missions, now);
+        if flying {
+            // What the vehicle did about the new fence is an incident of the flight (reports).
+            let n = missions.fence().zones.len();
+            let did: Vec<&str> = events
+                .iter()
+                .filter_map(|e| match e {
+                    VehicleEvent::Said(_, text) => Some(text.as_str()),
+                    _ => None,
+                })
+                .collect();
+            let text = match did.is_empty() {
+                true => format!("Fence changed in flight ({n} zones)"),
+                false => did.join("; "),
+            };
+            self.log_incident(&text, now);
+        }
+        events
+    }
+
+    fn reroute_for_fence(&mut self, missions: &MissionStore, now: SimTime) -> Vec<VehicleEvent> {
         let mut events = Vec::new();
         if missions.count(MissionKind::Mission) == 0 {
             self.mission_state = MissionState::NotStarted;

@@ -12,17 +12,21 @@ pub fn zone_containing(
     fence: &Fence,
     p: nalgebra::Vector3<f64>,
 ) -> Option<String> {
+    zone_containing_in(&ZoneNe::from_fence(fence, frame), p)
+}
+
+/// [`zone_containing`] over zones already in the local frame (a check every tick keeps them).
+pub fn zone_containing_in(zones: &[ZoneNe], p: nalgebra::Vector3<f64>) -> Option<String> {
     let ne = (p.x, p.y);
     let alt = -p.z;
-    let zones = ZoneNe::from_fence(fence, frame);
     let in_band = |z: &ZoneNe| z.alt_band_rel_m.is_none_or(|(lo, hi)| alt >= lo && alt <= hi);
     if let Some(z) =
         zones.iter().find(|z| !z.inclusion && in_band(z) && z.signed_distance_m(ne) < 0.0)
     {
         return Some(z.label.clone());
     }
-    let inclusions: Vec<&ZoneNe> = zones.iter().filter(|z| z.inclusion).collect();
-    if !inclusions.is_empty() && !inclusions.iter().any(|z| z.signed_distance_m(ne) <= 0.0) {
+    let mut inclusions = zones.iter().filter(|z| z.inclusion).peekable();
+    if inclusions.peek().is_some() && !inclusions.any(|z| z.signed_distance_m(ne) <= 0.0) {
         return Some("no inclusion zone (outside the allowed area)".into());
     }
     None
