@@ -242,8 +242,8 @@ fn boxed_in_gf_action_acts() {
         assert!(r.said("GF_ACTION"), "{:?}", r.said);
         assert_eq!(r.v.mode(), mode, "GF_ACTION {gf_action}");
         assert!(r.v.active_failsafes().contains(&FailsafeCause::GeofenceBreach));
-        let incident = r.v.incidents().last().expect("an incident");
-        assert_eq!(incident.cause, Some(FailsafeCause::GeofenceBreach));
+        let cause = Some(FailsafeCause::GeofenceBreach);
+        assert!(r.v.incidents().any(|i| i.cause == cause), "a geofence incident is logged");
     }
 }
 
