@@ -101,7 +101,7 @@ impl Vehicle {
         let mut events = Vec::new();
         if mode.is_external() && !self.external_mode_supported(mode) {
             return Err(Refusal(format!(
-                "{} mode not supported; use Hold, Mission, Return, Land or Takeoff",
+                "{} mode not supported; use Position, Altitude, Stabilized, Offboard, Hold, Mission, Return, Land or Takeoff",
                 mode.name()
             )));
         }

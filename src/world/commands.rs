@@ -233,7 +233,7 @@ impl World {
             Some(m) if main.fract() == 0.0 && sub.fract() == 0.0 => self.switch_mode(m, now, out),
             _ => {
                 let text = format!(
-                    "Mode {main}/{sub} not supported; use Hold, Mission, Return, Land, Takeoff"
+                    "Mode {main}/{sub} not supported; use Position, Altitude, Stabilized, Offboard, Hold, Mission, Return, Land or Takeoff"
                 );
                 self.say(Severity::Warning, &text, out);
                 Verdict::with(MavResult::MAV_RESULT_DENIED)
