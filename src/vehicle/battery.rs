@@ -114,16 +114,20 @@ impl Battery {
 
     /// The warning level of the charge remaining.
     pub fn level(&self, cfg: &BatteryConfig) -> BatteryLevel {
-        let r = self.remaining_frac(cfg);
-        if r <= cfg.emergency_frac {
-            BatteryLevel::Emergency
-        } else if r <= cfg.critical_frac {
-            BatteryLevel::Critical
-        } else if r <= cfg.low_frac {
-            BatteryLevel::Low
-        } else {
-            BatteryLevel::Ok
-        }
+        level_of(self.remaining_frac(cfg), cfg)
+    }
+}
+
+/// The warning level of a remaining charge `r` (0..1) under `cfg`'s thresholds.
+pub fn level_of(r: f64, cfg: &BatteryConfig) -> BatteryLevel {
+    if r <= cfg.emergency_frac {
+        BatteryLevel::Emergency
+    } else if r <= cfg.critical_frac {
+        BatteryLevel::Critical
+    } else if r <= cfg.low_frac {
+        BatteryLevel::Low
+    } else {
+        BatteryLevel::Ok
     }
 }
 

@@ -80,8 +80,8 @@ impl Vehicle {
             return Some(why);
         }
         let bat = &self.cfg.battery;
-        if self.battery.level(bat) != super::battery::BatteryLevel::Ok {
-            let charge = self.battery.remaining_frac(bat) * 100.0;
+        if self.monitored_battery_level() != super::battery::BatteryLevel::Ok {
+            let charge = self.monitored_remaining_frac().unwrap_or(0.0) * 100.0;
             let low = bat.low_frac * 100.0;
             return Some(format!(
                 "Low battery level: {charge:.0}% at or under BAT_LOW_THR {low:.0}%; charge it"

@@ -175,6 +175,25 @@ impl Vehicle {
         &self.failures
     }
 
+    /// The battery's remaining charge as its monitor reads it (0..1; None while the monitor
+    /// is off): what the battery failsafe, the pre-arm check and telemetry act on, as on a
+    /// real vehicle, so a wrong reading fools them as a real one would.
+    pub fn monitored_remaining_frac(&self) -> Option<f64> {
+        let r = self.battery.remaining_frac(&self.cfg.battery);
+        match self.failures.battery {
+            None => Some(r),
+            Some(BatteryFault::Off) => None,
+            Some(BatteryFault::Wrong) => Some(r * BATTERY_WRONG_REMAINING_FACTOR),
+        }
+    }
+
+    /// The battery warning level the monitor's reading gives (Ok while the monitor is off).
+    pub fn monitored_battery_level(&self) -> super::battery::BatteryLevel {
+        self.monitored_remaining_frac().map_or(super::battery::BatteryLevel::Ok, |r| {
+            super::battery::level_of(r, &self.cfg.battery)
+        })
+    }
+
     /// Injects (or with FAILURE_TYPE_OK restores) `kind` on `unit`, `instance` (MAVLink numbers,
     /// as MAV_CMD_INJECT_FAILURE params 1–3) at `now`: says it as PX4 logs it and logs the
     /// incident. Reactions follow in the next ticks (position lost: the PositionLost failsafe).

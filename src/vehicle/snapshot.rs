@@ -95,7 +95,7 @@ impl<'a> Snapshot<'a> {
 
     /// The battery warning level (BAT_LOW_THR, BAT_CRIT_THR, BAT_EMERGEN_THR).
     pub fn battery_level(&self) -> BatteryLevel {
-        self.vehicle.battery().level(&self.vehicle.config().battery)
+        self.vehicle.monitored_battery_level()
     }
 
     /// Whether a geofence breach is active (a zone or GF_MAX_* limit is passed).

@@ -60,7 +60,7 @@ impl Vehicle {
         events: &mut Vec<VehicleEvent>,
     ) {
         if self.armed && !self.watch.was_armed {
-            self.watch.level_at_arming = self.battery.level(&self.cfg.battery);
+            self.watch.level_at_arming = self.monitored_battery_level();
         }
         self.watch.was_armed = self.armed;
         self.watch_battery(missions, now, events);
@@ -80,7 +80,7 @@ impl Vehicle {
             }
             return;
         }
-        let level = self.battery.level(&self.cfg.battery);
+        let level = self.monitored_battery_level();
         for (at, cause) in BATTERY_CAUSES {
             if level < at || self.failsafe_active(cause) {
                 continue;

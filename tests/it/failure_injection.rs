@@ -60,8 +60,15 @@ fn mission(alt_m: f64, hold_s: f32) -> MissionStore {
 }
 
 fn world(missions: MissionStore, failure_en: bool) -> World {
+    world_with(missions, failure_en, &[])
+}
+
+fn world_with(missions: MissionStore, failure_en: bool, set: &[(&str, f64)]) -> World {
     let mut params = ParamStore::from_embedded().expect("params");
     params.set("SYS_FAILURE_EN", f64::from(u8::from(failure_en))).expect("SYS_FAILURE_EN");
+    for (name, value) in set {
+        params.set(name, *value).expect("a valid parameter");
+    }
     World::new(WorldConfig {
         own: ME,
         home: HOME,
@@ -136,7 +143,11 @@ fn last_gps(out: &[Outbound]) -> GPS_RAW_INT_DATA {
 
 /// Arms and starts the mission, then flies until the vehicle holds above home at `alt_m`.
 fn flying(alt_m: f64, failure_en: bool) -> World {
-    let mut w = world(mission(alt_m, 600.0), failure_en);
+    flying_with(alt_m, failure_en, &[])
+}
+
+fn flying_with(alt_m: f64, failure_en: bool, set: &[(&str, f64)]) -> World {
+    let mut w = world_with(mission(alt_m, 600.0), failure_en, set);
     let arm = [1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     send(&mut w, command_long(MavCmd::MAV_CMD_COMPONENT_ARM_DISARM, ME, arm));
     let nan = f32::NAN;
@@ -276,6 +287,24 @@ fn battery_off_reads_nothing_and_wrong_reads_low() {
     inject(&mut w, 100.0, 0.0, 0.0);
     let back = last_sys_status(&run(&mut w, 2.0));
     assert!(back.voltage_battery > 1000 && back.battery_remaining > 0);
+}
+
+#[test]
+fn a_wrong_battery_reading_fools_the_battery_failsafe_as_a_real_one_would() {
+    // Full pack, low level at 50 %: only the wrong monitor (50 % of the charge) is under it.
+    let mut w = flying_with(30.0, true, &[("BAT_LOW_THR", 0.5)]);
+    let before = texts(&run(&mut w, 3.0));
+    assert!(!before.contains("Low battery level"), "{before}");
+    inject(&mut w, 100.0, 4.0, 0.0);
+    let out = run(&mut w, 3.0);
+    assert!(texts(&out).contains("Low battery level, return advised"), "{}", texts(&out));
+    let bat = out.iter().rev().find_map(|o| match &o.payload {
+        Payload::Msg(MavMessage::BATTERY_STATUS(b)) => Some(b.clone()),
+        _ => None,
+    });
+    let bat = bat.expect("a BATTERY_STATUS");
+    assert_eq!(bat.charge_state, MavBatteryChargeState::MAV_BATTERY_CHARGE_STATE_LOW);
+    assert!(w.vehicle().battery().remaining_frac(&w.vehicle().config().battery) > 0.9);
 }
 
 #[test]
