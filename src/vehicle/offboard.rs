@@ -219,9 +219,27 @@ impl Vehicle {
         if age_s <= cfg.offboard_loss_s {
             return;
         }
+        if let Some(mode) = stick_fallback(cfg.com_obl_rc_act)
+            && self.manual_input_present(now)
+        {
+            // PX4 hands a vehicle with sticks to the pilot in the mode COM_OBL_RC_ACT names.
+            let text = format!("Failsafe enabled: no offboard; {} (COM_OBL_RC_ACT)", mode.name());
+            self.raise_failsafe(cause, FailsafeAction::Warn, &text, missions, now, events);
+            match self.set_mode(mode, missions, now) {
+                Ok(ev) => events.extend(ev),
+                Err(_) => self.take_over_as_hold(),
+            }
+            return;
+        }
         let action = offboard_loss_action(cfg.com_obl_rc_act);
         let text = format!("Failsafe enabled: no offboard; {} (COM_OBL_RC_ACT)", action.name());
         self.raise_failsafe(cause, action, &text, missions, now, events);
+    }
+
+    /// A hand-over to the sticks that could not be made: hold where the vehicle is.
+    fn take_over_as_hold(&mut self) {
+        self.hold_here();
+        self.mode = FlightMode::Hold;
     }
 
     /// A position setpoint in the NED frame around home, with the vehicle's state now.
@@ -261,9 +279,20 @@ impl Vehicle {
     }
 }
 
-/// COM_OBL_RC_ACT as an action (PX4's numbers): 3 Return, 4 Land, 6 Terminate, 7 Disarm;
-/// 5 Hold, and Hold too for 0 Position, 1 Altitude, 2 Stabilized (no manual control yet) and
-/// any other number.
+/// The stick mode COM_OBL_RC_ACT hands over to when manual control is present: 0 Position,
+/// 1 Altitude, 2 Stabilized.
+pub fn stick_fallback(value: i32) -> Option<FlightMode> {
+    match value {
+        0 => Some(FlightMode::Position),
+        1 => Some(FlightMode::Altitude),
+        2 => Some(FlightMode::Stabilized),
+        _ => None,
+    }
+}
+
+/// COM_OBL_RC_ACT as an action (PX4's numbers) when no hand-over to the sticks is made: 3
+/// Return, 4 Land, 6 Terminate, 7 Disarm; 5 Hold, and Hold too for 0–2 (the stick modes)
+/// without manual control and any other number.
 pub fn offboard_loss_action(value: i32) -> FailsafeAction {
     match value {
         3 => FailsafeAction::Return,

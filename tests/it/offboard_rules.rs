@@ -46,6 +46,44 @@ fn setpoint_loss_holds_by_default_with_px4_words() {
     assert!(sim.w.vehicle().armed());
 }
 
+fn centred_sticks() -> MavMessage {
+    MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+        x: 0,
+        y: 0,
+        z: 500,
+        r: 0,
+        buttons: 0,
+        target: 1,
+        buttons2: 0,
+        enabled_extensions: 0,
+        s: 0,
+        t: 0,
+        aux1: 0,
+        aux2: 0,
+        aux3: 0,
+        aux4: 0,
+        aux5: 0,
+        aux6: 0,
+    })
+}
+
+#[test]
+fn setpoint_loss_with_sticks_hands_over_to_the_stick_mode_com_obl_rc_act_names() {
+    for (act, mode) in [(0.0, FlightMode::Position), (1.0, FlightMode::Altitude)] {
+        // Sticks heard once and trusted for COM_RC_LOSS_T 35 s: manual control is present.
+        let mut sim = Sim::airborne(&[("COM_OBL_RC_ACT", act), ("COM_RC_LOSS_T", 35.0)]);
+        sim.send(centred_sticks());
+        let here = hold_here(&sim);
+        sim.enter_offboard(move |_| Some(here.clone()));
+        sim.wait(1.5);
+        assert_eq!(sim.w.vehicle().mode(), mode, "COM_OBL_RC_ACT {act} with sticks");
+        assert!(sim.w.vehicle().armed());
+        let said = sim.texts();
+        let words = format!("Failsafe enabled: no offboard; {}", mode.name());
+        assert!(said.iter().any(|t| t.starts_with(&words)), "{said:?}");
+    }
+}
+
 #[test]
 fn setpoint_loss_lands_or_returns_as_com_obl_rc_act_says() {
     for (act, mode) in [(4.0, FlightMode::Land), (3.0, FlightMode::Return)] {
