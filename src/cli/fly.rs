@@ -26,7 +26,7 @@ use hexpilot::telemetry::scheduler::LinkProfile;
 use hexpilot::time::{SimDuration, SimTime};
 use hexpilot::vehicle::MissionState;
 use hexpilot::vehicle::traffic::{TrafficConfig, separated};
-use hexpilot::vehicle::zones::zone_containing_in;
+use hexpilot::vehicle::zones::{FenceZones, zone_containing_in};
 use hexpilot::world::outbound::{LinkId, Outbound, Payload};
 use hexpilot::world::{World, WorldConfig};
 use mavlink::dialects::common::{MavCmd, MavMessage, MavResult};
@@ -140,8 +140,8 @@ pub fn fly(args: FlyArgs) -> Result<()> {
 struct FlyRun {
     world: World,
     frame: LocalFrame,
-    /// The stored fence in the local frame, with the fence version and zone count it is for.
-    zones: (Option<(u32, usize)>, Vec<ZoneNe>),
+    /// The stored fence in the local frame.
+    zones: FenceZones,
     encoder: Encoder,
     tlog: Option<TlogWriter<BufWriter<std::fs::File>>>,
     out: Vec<Outbound>,
@@ -169,7 +169,7 @@ impl FlyRun {
         };
         Ok(Self {
             frame,
-            zones: (None, Vec::new()),
+            zones: FenceZones::default(),
             world,
             encoder: Encoder::new(MavId { system_id: 1, component_id: 1 }),
             tlog,
@@ -315,12 +315,8 @@ impl FlyRun {
     fn observe(&mut self, p: Vector3<f64>, last: &mut Vector3<f64>) {
         self.report.distance_m += (p - *last).norm();
         *last = p;
-        let m = self.world.missions();
-        let key = (m.version(MissionKind::Fence), m.fence().zones.len());
-        if self.zones.0 != Some(key) {
-            self.zones = (Some(key), ZoneNe::from_fence(m.fence(), &self.frame));
-        }
-        if zone_containing_in(&self.zones.1, p).is_some() {
+        let zones = self.zones.get(self.world.missions(), &self.frame);
+        if zone_containing_in(zones, p).is_some() {
             self.report.zone_violations += 1;
         }
         self.observe_traffic(p);

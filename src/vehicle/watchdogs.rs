@@ -14,11 +14,9 @@
 
 use super::battery::BatteryLevel;
 use super::failsafe::{FailsafeAction, FailsafeCause, failsafe_text};
-use super::zones::zone_containing_in;
+use super::zones::{FenceZones, zone_containing_in};
 use super::{FlightMode, Severity, Vehicle, VehicleEvent};
-use crate::mission::item::MissionKind;
 use crate::mission::store::MissionStore;
-use crate::planner::zones::ZoneNe;
 use crate::time::SimTime;
 
 /// Time back inside the fence before a geofence breach clears, s (sensor noise at the
@@ -36,8 +34,8 @@ pub struct Watch {
     level_at_arming: BatteryLevel,
     /// Since when the vehicle is inside the fence again during a breach.
     inside_since: Option<SimTime>,
-    /// The stored fence in the local frame, with the fence version and zone count it is for.
-    zones: Option<(u32, usize, Vec<ZoneNe>)>,
+    /// The stored fence in the local frame.
+    zones: FenceZones,
 }
 
 const BATTERY_CAUSES: [(BatteryLevel, FailsafeCause); 3] = [
@@ -148,17 +146,6 @@ impl Vehicle {
         self.raise_failsafe(cause, action, &text, missions, now, events);
     }
 
-    /// The stored fence's zones in the local frame, rebuilt only when the fence changed.
-    fn fence_zones(&mut self, missions: &MissionStore) -> &[ZoneNe] {
-        let key = (missions.version(MissionKind::Fence), missions.fence().zones.len());
-        let fresh = self.watch.zones.as_ref().is_some_and(|(v, n, _)| (*v, *n) == key);
-        if !fresh {
-            let zones = ZoneNe::from_fence(missions.fence(), &self.frame);
-            self.watch.zones = Some((key.0, key.1, zones));
-        }
-        self.watch.zones.as_ref().map_or(&[], |(_, _, z)| z.as_slice())
-    }
-
     /// What is breached at the sensed position, in PX4's words (None: inside).
     fn geofence_breach(&mut self, missions: &MissionStore) -> Option<String> {
         let p = self.pos_ned_m();
@@ -177,7 +164,7 @@ impl Vehicle {
                 up_m - max
             ));
         }
-        zone_containing_in(self.fence_zones(missions), p)
+        zone_containing_in(self.watch.zones.get(missions, &self.frame), p)
             .map(|zone| format!("Geofence breached: in {zone}"))
     }
 }

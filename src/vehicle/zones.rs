@@ -31,3 +31,29 @@ pub fn zone_containing_in(zones: &[ZoneNe], p: nalgebra::Vector3<f64>) -> Option
     }
     None
 }
+
+/// The stored fence's zones in the local frame, rebuilt only when the fence changes (checks
+/// that run every tick would otherwise rebuild them, labels and all, each time).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FenceZones {
+    /// The fence version and zone count the zones are for.
+    key: Option<(u32, usize)>,
+    zones: Vec<ZoneNe>,
+}
+
+impl FenceZones {
+    /// The zones of `missions`' fence in `frame`.
+    pub fn get(
+        &mut self,
+        missions: &crate::mission::store::MissionStore,
+        frame: &LocalFrame,
+    ) -> &[ZoneNe] {
+        let fence = missions.fence();
+        let key = (missions.version(crate::mission::item::MissionKind::Fence), fence.zones.len());
+        if self.key != Some(key) {
+            self.zones = ZoneNe::from_fence(fence, frame);
+            self.key = Some(key);
+        }
+        &self.zones
+    }
+}

@@ -4,6 +4,7 @@
 //! setpoints for another system ignored, refusals said once.
 
 use super::offboard_support::*;
+use super::support::centred_sticks;
 use hexpilot::vehicle::FlightMode;
 use hexpilot::vehicle::failsafe::FailsafeCause;
 use mavlink::dialects::common::*;
@@ -46,33 +47,12 @@ fn setpoint_loss_holds_by_default_with_px4_words() {
     assert!(sim.w.vehicle().armed());
 }
 
-fn centred_sticks() -> MavMessage {
-    MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
-        x: 0,
-        y: 0,
-        z: 500,
-        r: 0,
-        buttons: 0,
-        target: 1,
-        buttons2: 0,
-        enabled_extensions: 0,
-        s: 0,
-        t: 0,
-        aux1: 0,
-        aux2: 0,
-        aux3: 0,
-        aux4: 0,
-        aux5: 0,
-        aux6: 0,
-    })
-}
-
 #[test]
 fn setpoint_loss_with_sticks_hands_over_to_the_stick_mode_com_obl_rc_act_names() {
     for (act, mode) in [(0.0, FlightMode::Position), (1.0, FlightMode::Altitude)] {
         // Sticks heard once and trusted for COM_RC_LOSS_T 35 s: manual control is present.
         let mut sim = Sim::airborne(&[("COM_OBL_RC_ACT", act), ("COM_RC_LOSS_T", 35.0)]);
-        sim.send(centred_sticks());
+        sim.send(centred_sticks(1));
         let here = hold_here(&sim);
         sim.enter_offboard(move |_| Some(here.clone()));
         sim.wait(1.5);

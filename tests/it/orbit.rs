@@ -4,6 +4,7 @@
 //! speeds are refused.
 
 use super::manual::Sim;
+use super::support::centred_sticks;
 use hexpilot::geo::{GeoPoint, LocalFrame};
 use hexpilot::mission::store::MissionStore;
 use hexpilot::params::ParamStore;
@@ -191,29 +192,9 @@ fn manual_control_for_another_system_is_ignored() {
         params: ParamStore::from_embedded().expect("params"),
         missions: MissionStore::new(),
     });
-    let mc = |target| {
-        MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
-            x: 0,
-            y: 0,
-            z: 500,
-            r: 0,
-            buttons: 0,
-            target,
-            buttons2: 0,
-            enabled_extensions: 0,
-            s: 0,
-            t: 0,
-            aux1: 0,
-            aux2: 0,
-            aux3: 0,
-            aux4: 0,
-            aux5: 0,
-            aux6: 0,
-        })
-    };
-    send(&mut w, mc(7));
+    send(&mut w, centred_sticks(7));
     assert!(!w.vehicle().manual_input_present(w.now()), "for system 7");
-    send(&mut w, mc(1));
+    send(&mut w, centred_sticks(1));
     assert!(w.vehicle().manual_input_present(w.now()), "for us");
     let mode = [1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0];
     let out = send(&mut w, command_long(MavCmd::MAV_CMD_DO_SET_MODE, ME, mode));

@@ -25,3 +25,26 @@ pub fn waypoint_40m(home: GeoPoint, seq: u16, north_m: f64, east_m: f64) -> MISS
         mission_type: MavMissionType::MAV_MISSION_TYPE_MISSION,
     }
 }
+
+/// MANUAL_CONTROL with centred sticks (z 500: hold altitude) for system `target`.
+pub fn centred_sticks(target: u8) -> mavlink::dialects::common::MavMessage {
+    use mavlink::dialects::common::{MANUAL_CONTROL_DATA, MavMessage};
+    MavMessage::MANUAL_CONTROL(MANUAL_CONTROL_DATA {
+        x: 0,
+        y: 0,
+        z: 500,
+        r: 0,
+        buttons: 0,
+        target,
+        buttons2: 0,
+        enabled_extensions: 0,
+        s: 0,
+        t: 0,
+        aux1: 0,
+        aux2: 0,
+        aux3: 0,
+        aux4: 0,
+        aux5: 0,
+        aux6: 0,
+    })
+}
